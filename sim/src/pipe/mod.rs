@@ -1,0 +1,7 @@
+//! Pipe networks: segments, the arclength-parameterised centerline and its projection.
+
+pub mod network;
+pub mod segment;
+
+pub use network::{PipeNetwork, Projection, DIAMETER_RANGE};
+pub use segment::{direction_name, CenterlineFrame, PlacedSegment, SegmentShape, SegmentSpec};

@@ -1,0 +1,213 @@
+//! Every physical parameter of the robot, in one documented struct.
+//!
+//! Defaults describe a PIRATE-like robot for ~100 mm inner-diameter pipe (it clamps from
+//! 80 to 125 mm). Sources of the values are given per field; where no datasheet exists the
+//! value is an engineering estimate in the range a small geared DC-motor robot would have.
+
+use rapier3d::math::Real;
+use serde::{Deserialize, Serialize};
+
+/// Limits and servo gains of one actuated joint.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ActuatorLimits {
+    /// Lowest joint position (rad); ignored for wheels.
+    pub min_pos: Real,
+    /// Highest joint position (rad); ignored for wheels.
+    pub max_pos: Real,
+    /// Largest speed the motor reaches (rad/s).
+    pub max_speed: Real,
+    /// Largest torque the motor gives (N·m).
+    pub max_torque: Real,
+    /// Servo stiffness (N·m/rad) pulling the joint towards its moving reference.
+    pub stiffness: Real,
+    /// Servo damping (N·m·s/rad) on the speed error.
+    pub damping: Real,
+    /// Largest lead of the reference over the measured position (rad): a stalled joint then
+    /// pushes with at most `stiffness·max_lead` (capped by `max_torque`) instead of winding up.
+    pub max_lead: Real,
+}
+
+/// Geometry, masses, friction and actuators of the PIRATE-like robot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobotParams {
+    /// Nose module M1: from J1 to the centre of wheel w1 (m). The V's outer arm; long enough
+    /// to span a 125 mm pipe (PIRATE modules are 50–110 mm, Dertien 2011).
+    pub nose_length: Real,
+    /// Apex modules M2 and M5: between the two bending joints of a V (m).
+    pub apex_length: Real,
+    /// Middle modules M3 and M4: from a V's inner bending joint to the rotation joint J3 (m).
+    pub middle_length: Real,
+    /// Radius of the module bodies, modelled as capsules (m): 32 mm body diameter.
+    pub body_radius: Real,
+    /// Wheel radius (m): 44 mm rubber-tyred wheels, larger than the body so they touch first.
+    pub wheel_radius: Real,
+    /// Mass of each module M1..M6 (kg); the nose carries the camera electronics.
+    pub module_mass: [Real; 6],
+    /// Mass of one wheel with its hub (kg).
+    pub wheel_mass: Real,
+    /// Rotational inertia of a wheel about its axle (kg·m²), including the motor rotor's
+    /// inertia reflected through the gearbox (rotor ~2·10⁻⁹ kg·m² × 300² ≈ 2·10⁻⁴).
+    pub wheel_inertia: Real,
+    /// Mass of the camera head on J6 (kg).
+    pub camera_mass: Real,
+    /// Distance of the camera (J6) ahead of the nose wheel's centre (m).
+    pub camera_offset: Real,
+    /// Coulomb friction of the rubber tyres on the pipe wall (rubber on PVC: 0.6–1.0).
+    pub wheel_friction: Real,
+    /// Friction of the module shells on the wall (PVC/ABS on PVC: ~0.3).
+    pub body_friction: Real,
+    /// Bending joints J1, J2, J4, J5 (positive angles close the V: clamping). ±110° range;
+    /// 3 N·m and 1.5 rad/s are typical of a 6 W micro gear-motor with a 1:300 reduction.
+    pub bending: ActuatorLimits,
+    /// Rotation joint J3 about the long axis: a full turn each way, 1.5 N·m.
+    pub rotation: ActuatorLimits,
+    /// Camera tilt joint J6 (in the front V's bending plane): ±90°.
+    pub camera: ActuatorLimits,
+    /// Wheel motors: 7 rad/s (0.15 m/s at the tyre) and 0.6 N·m.
+    pub wheel: ActuatorLimits,
+}
+
+impl Default for RobotParams {
+    fn default() -> Self {
+        Self {
+            nose_length: 0.11,
+            apex_length: 0.10,
+            middle_length: 0.06,
+            body_radius: 0.016,
+            wheel_radius: 0.022,
+            module_mass: [0.35, 0.30, 0.30, 0.30, 0.30, 0.30],
+            wheel_mass: 0.025,
+            wheel_inertia: 2.0e-4,
+            camera_mass: 0.03,
+            camera_offset: 0.01,
+            wheel_friction: 0.8,
+            body_friction: 0.3,
+            bending: ActuatorLimits {
+                min_pos: -110f32.to_radians(),
+                max_pos: 110f32.to_radians(),
+                max_speed: 1.5,
+                max_torque: 3.0,
+                stiffness: 40.0,
+                damping: 1.0,
+                max_lead: 0.07,
+            },
+            rotation: ActuatorLimits {
+                min_pos: -180f32.to_radians(),
+                max_pos: 180f32.to_radians(),
+                max_speed: 1.5,
+                max_torque: 1.5,
+                stiffness: 20.0,
+                damping: 0.5,
+                max_lead: 0.1,
+            },
+            camera: ActuatorLimits {
+                min_pos: -90f32.to_radians(),
+                max_pos: 90f32.to_radians(),
+                max_speed: 2.0,
+                max_torque: 0.3,
+                stiffness: 5.0,
+                damping: 0.05,
+                max_lead: 0.1,
+            },
+            wheel: ActuatorLimits {
+                min_pos: Real::NEG_INFINITY,
+                max_pos: Real::INFINITY,
+                max_speed: 7.0,
+                max_torque: 0.6,
+                stiffness: 5.0,
+                damping: 0.2,
+                max_lead: 0.15,
+            },
+        }
+    }
+}
+
+impl RobotParams {
+    /// Total mass of the robot (kg).
+    pub fn total_mass(&self) -> Real {
+        self.module_mass.iter().sum::<Real>() + 6.0 * self.wheel_mass + self.camera_mass
+    }
+
+    /// Robot length from the front of w1 to the back of w6 (m).
+    pub fn length(&self) -> Real {
+        2.0 * (self.nose_length + self.apex_length + self.middle_length + self.wheel_radius)
+    }
+
+    /// Bending angles (J1 = outer, J2 = inner, rad) that clamp a V in a straight pipe of
+    /// inner diameter `diameter`, or `None` if the V cannot span it.
+    pub fn clamp_angles(&self, diameter: Real) -> Option<(Real, Real)> {
+        let rise = diameter - 2.0 * self.wheel_radius;
+        if rise <= 0.0 || rise >= self.apex_length || rise >= self.nose_length {
+            return None;
+        }
+        let phi = (rise / self.apex_length).asin();
+        let psi = (rise / self.nose_length).asin();
+        Some((phi + psi, phi))
+    }
+
+    /// Checks the parameters are physically meaningful; names the first bad field.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = [
+            ("nose_length", self.nose_length),
+            ("apex_length", self.apex_length),
+            ("middle_length", self.middle_length),
+            ("body_radius", self.body_radius),
+            ("wheel_radius", self.wheel_radius),
+            ("wheel_mass", self.wheel_mass),
+            ("wheel_inertia", self.wheel_inertia),
+            ("camera_mass", self.camera_mass),
+            ("wheel_friction", self.wheel_friction),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("robot.{name} must be a positive number, got {v}"));
+            }
+        }
+        if self
+            .module_mass
+            .iter()
+            .any(|m| !(m.is_finite() && *m > 0.0))
+        {
+            return Err("robot.module_mass: every mass must be positive".into());
+        }
+        if self.wheel_radius <= self.body_radius {
+            return Err("robot.wheel_radius must exceed robot.body_radius".into());
+        }
+        for (name, a) in [
+            ("bending", self.bending),
+            ("rotation", self.rotation),
+            ("camera", self.camera),
+            ("wheel", self.wheel),
+        ] {
+            if !(a.max_speed > 0.0 && a.max_torque > 0.0 && a.stiffness > 0.0 && a.max_lead > 0.0) {
+                return Err(format!(
+                    "robot.{name}: speed, torque, stiffness and lead must be positive"
+                ));
+            }
+            if a.min_pos >= a.max_pos {
+                return Err(format!("robot.{name}: min_pos must be below max_pos"));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_a_two_kilogram_robot_that_clamps_80_to_125() {
+        let p = RobotParams::default();
+        p.validate().unwrap();
+        assert!((1.8..2.3).contains(&p.total_mass()), "{}", p.total_mass());
+        for d in [0.080, 0.100, 0.125] {
+            let (outer, inner) = p.clamp_angles(d).unwrap();
+            assert!(
+                outer < p.bending.max_pos && inner < p.bending.max_pos,
+                "{d}"
+            );
+        }
+    }
+}

@@ -1,0 +1,176 @@
+//! The simulated world: a pipe network with its walls, the robot, and the physics stepper.
+
+use crate::physics::{PipeDispatcher, PipeWall};
+use crate::pipe::PipeNetwork;
+use crate::robot::build::{PIPE_GROUP, ROBOT_GROUP};
+use crate::robot::{Posture, Robot, RobotParams, NUM_ACTUATORS};
+use rapier3d::prelude::*;
+
+/// Physics settings of the world.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PhysicsConfig {
+    /// Physics time step (s).
+    pub dt: Real,
+    /// Solver iterations per step.
+    pub solver_iterations: usize,
+    /// Gravity magnitude (m/s²), pointing along world −z.
+    pub gravity: Real,
+    /// Natural frequency of the wall contacts (Hz): rapier's contact springs scale with the
+    /// effective mass, so light wheels need a high one not to sink into the wall.
+    pub contact_frequency: Real,
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        Self {
+            dt: 1.0 / 200.0,
+            solver_iterations: 4,
+            gravity: 9.81,
+            contact_frequency: 300.0,
+        }
+    }
+}
+
+/// Where and how the robot starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StartPose {
+    /// Arclength of the robot's front along the centerline (m).
+    pub s_front: Real,
+    /// Roll of the robot about the pipe axis (rad); 0 puts the apex wheels "up".
+    pub roll: Real,
+    /// Whether to start with both Vs clamped.
+    pub clamped: bool,
+}
+
+/// Why a simulation was stopped as diverged.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Divergence {
+    /// A body's state became NaN or infinite.
+    NonFinite(String),
+    /// A body left the pipe.
+    OutOfPipe(String),
+}
+
+impl std::fmt::Display for Divergence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Divergence::NonFinite(b) => write!(f, "non-finite state of {b}"),
+            Divergence::OutOfPipe(b) => write!(f, "{b} left the pipe"),
+        }
+    }
+}
+
+/// The pipe, the robot and rapier's state, stepped together.
+pub struct World {
+    /// Rapier's bodies, colliders, joints and pipelines.
+    pub physics: PhysicsWorld,
+    /// The pipe network.
+    pub network: PipeNetwork,
+    /// The robot.
+    pub robot: Robot,
+    /// Physics settings.
+    pub config: PhysicsConfig,
+    /// Simulated time since reset (s).
+    pub time: Real,
+}
+
+impl World {
+    /// Builds the walls of `network` and spawns the robot at `start`.
+    pub fn new(
+        network: PipeNetwork,
+        params: RobotParams,
+        config: PhysicsConfig,
+        start: StartPose,
+    ) -> Self {
+        let mut physics = PhysicsWorld::new();
+        physics.narrow_phase = NarrowPhase::with_query_dispatcher(PipeDispatcher);
+        physics.gravity = Vector::new(0.0, 0.0, -config.gravity);
+        physics.integration_parameters.dt = config.dt;
+        physics.integration_parameters.num_solver_iterations = config.solver_iterations;
+        physics.integration_parameters.length_unit = 0.1;
+        physics.integration_parameters.contact_clustering = false;
+        physics.integration_parameters.warmstart_joints = true;
+        physics
+            .integration_parameters
+            .static_contact_softness
+            .natural_frequency = config.contact_frequency;
+
+        let pipe_groups = InteractionGroups::new(PIPE_GROUP, ROBOT_GROUP, InteractionTestMode::And);
+        let n = network.segments.len();
+        for (i, seg) in network.segments.iter().enumerate() {
+            let wall = PipeWall::new(seg.shape, network.radius(), i == 0, i + 1 == n);
+            let collider = ColliderBuilder::new(SharedShape::new(wall))
+                .position(seg.pose)
+                .collision_groups(pipe_groups)
+                .friction(1.0)
+                .friction_combine_rule(CoefficientCombineRule::Min);
+            physics.colliders.insert(collider);
+        }
+
+        let posture = if start.clamped {
+            Posture::clamped(&params, network.diameter)
+        } else {
+            Posture::straight()
+        };
+        let parts = crate::robot::build::part_poses(&params, &posture);
+        let s_ref = start.s_front - parts.front_x;
+        let frame = network.frame_at(s_ref);
+        let rot = frame.rotation * Rotation::from_axis_angle(Vector::X, start.roll);
+        let drop = network.radius() - params.wheel_radius;
+        let base = Pose::from_parts(frame.origin - (rot * Vector::Z) * drop, rot);
+        let robot = Robot::spawn(&mut physics, params, &posture, &base);
+        Self {
+            physics,
+            network,
+            robot,
+            config,
+            time: 0.0,
+        }
+    }
+
+    /// Sets the actuators' action (see [`Robot::set_action`]).
+    pub fn set_action(&mut self, action: &[Real; NUM_ACTUATORS]) {
+        self.robot.set_action(action);
+    }
+
+    /// Advances the physics by one step, then checks the state is sound.
+    pub fn step(&mut self) -> Result<(), Divergence> {
+        self.robot.apply(&mut self.physics, self.config.dt);
+        self.physics.step();
+        self.robot
+            .integrate_encoders(&self.physics.bodies, self.config.dt);
+        self.time += self.config.dt;
+        self.check()
+    }
+
+    /// Checks every robot body is finite and inside the pipe.
+    pub fn check(&self) -> Result<(), Divergence> {
+        let limit = self.network.radius() + 0.02;
+        for (k, h) in self.robot.bodies().enumerate() {
+            let b = &self.physics.bodies[h];
+            let p = b.translation();
+            if !(p.is_finite() && b.linvel().is_finite() && b.angvel().is_finite()) {
+                return Err(Divergence::NonFinite(body_name(k)));
+            }
+            if self.network.project(p).lateral > limit {
+                return Err(Divergence::OutOfPipe(body_name(k)));
+            }
+        }
+        Ok(())
+    }
+
+    /// Pose of a body in the world.
+    pub fn pose(&self, h: RigidBodyHandle) -> Pose {
+        *self.physics.bodies[h].position()
+    }
+}
+
+/// Human name of the k-th robot body in [`Robot::bodies`] order.
+pub fn body_name(k: usize) -> String {
+    match k {
+        0..=5 => format!("module M{}", k + 1),
+        6..=11 => format!("wheel w{}", k - 5),
+        _ => "camera".to_string(),
+    }
+}

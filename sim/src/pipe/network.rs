@@ -1,6 +1,8 @@
 //! A pipe network: a chain of placed segments from an entry to an end point.
 
-use super::segment::{place, CenterlineFrame, LocalProjection, PlacedSegment, SegmentShape, SegmentSpec};
+use super::segment::{
+    place, CenterlineFrame, LocalProjection, PlacedSegment, SegmentShape, SegmentSpec,
+};
 use rapier3d::math::{Real, Rotation, Vector};
 
 /// Smallest and largest supported inner diameter (m).
@@ -207,7 +209,10 @@ mod tests {
         let bend = 0.2 * std::f32::consts::FRAC_PI_2;
         assert!((net.length() - (2.0 + bend)).abs() < 1e-5);
         let end = net.end_point();
-        assert!((end - Vector::new(1.2, 0.0, 1.2)).length() < 1e-5, "{end:?}");
+        assert!(
+            (end - Vector::new(1.2, 0.0, 1.2)).length() < 1e-5,
+            "{end:?}"
+        );
         assert!(net.validate().is_ok());
     }
 

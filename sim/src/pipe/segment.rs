@@ -191,7 +191,12 @@ impl PlacedSegment {
 }
 
 /// Places a segment whose entry is `entry`, starting at network arclength `s_start`.
-pub fn place(spec: &SegmentSpec, entry: CenterlineFrame, s_start: Real, diameter: Real) -> PlacedSegment {
+pub fn place(
+    spec: &SegmentSpec,
+    entry: CenterlineFrame,
+    s_start: Real,
+    diameter: Real,
+) -> PlacedSegment {
     match *spec {
         SegmentSpec::Straight { length } => PlacedSegment {
             shape: SegmentShape::Straight { length },
@@ -223,7 +228,13 @@ pub fn place(spec: &SegmentSpec, entry: CenterlineFrame, s_start: Real, diameter
 /// A readable name for a bend direction in degrees.
 pub fn direction_name(direction_deg: Real) -> String {
     let d = direction_deg.rem_euclid(360.0);
-    let named = [(0.0, "up"), (90.0, "left"), (180.0, "down"), (270.0, "right"), (360.0, "up")];
+    let named = [
+        (0.0, "up"),
+        (90.0, "left"),
+        (180.0, "down"),
+        (270.0, "right"),
+        (360.0, "up"),
+    ];
     for (angle, name) in named {
         if (d - angle).abs() < 1e-3 {
             return name.to_string();
@@ -262,9 +273,17 @@ mod tests {
                 0.1,
             );
             let exit = seg.exit();
-            assert!((exit.tangent() - want).length() < 1e-5, "{dir}: {:?}", exit.tangent());
+            assert!(
+                (exit.tangent() - want).length() < 1e-5,
+                "{dir}: {:?}",
+                exit.tangent()
+            );
             let want_pos = Vector::X * 0.1 + want * 0.1;
-            assert!((exit.origin - want_pos).length() < 1e-5, "{dir}: {:?}", exit.origin);
+            assert!(
+                (exit.origin - want_pos).length() < 1e-5,
+                "{dir}: {:?}",
+                exit.origin
+            );
             assert!((seg.length() - 0.1 * FRAC_PI_2).abs() < 1e-6);
         }
     }

@@ -183,6 +183,7 @@ const BROKEN: &[(&str, &str, &str)] = &[
     ),
     ("no-network.toml", "segments", "required"),
     ("missing-segment-type.toml", "segments[0].type", "missing"),
+    ("self-overlap.toml", "segments", "overlaps itself"),
 ];
 
 #[test]

@@ -412,3 +412,169 @@ fn check_dynamic_start(file: &str, g: &GeneratorSpec, diameter_mm: Real, s: &Sta
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEAD: &str = "name = \"t\"\ndescription = \"test\"\ndiameter_mm = 100\n";
+
+    fn parse_err(body: &str) -> ScenarioError {
+        parse("t.toml", &format!("{HEAD}{body}")).unwrap_err()
+    }
+
+    #[test]
+    fn directions_by_name_or_degrees() {
+        let body = r#"
+segments = [
+  { type = "straight", length = 1.0 },
+  { type = "bend", radius_d = 1, direction = "right" },
+  { type = "straight", length = 0.5 },
+  { type = "bend", radius_d = 2, direction = 45 },
+  { type = "straight", length = 0.5 },
+  { type = "bend", radius_d = 2, direction_deg = 180 },
+  { type = "straight", length = 1.0 },
+]
+"#;
+        let sc = parse("t.toml", &format!("{HEAD}{body}")).unwrap();
+        let ScenarioKind::Static { segments } = &sc.kind else {
+            panic!("static expected")
+        };
+        let dirs: Vec<Real> = segments
+            .iter()
+            .filter_map(|s| match s {
+                SegmentSpec::Bend { direction_deg, .. } => Some(*direction_deg),
+                SegmentSpec::Straight { .. } => None,
+            })
+            .collect();
+        assert_eq!(dirs, vec![270.0, 45.0, 180.0]);
+    }
+
+    #[test]
+    fn segment_fields_must_fit_the_type() {
+        let cases = [
+            (
+                "[[segments]]\ntype = \"straight\"\nlength = 1\nradius_d = 1\n",
+                "segments[0].radius_d",
+            ),
+            ("[[segments]]\ntype = \"straight\"\n", "segments[0].length"),
+            (
+                "[[segments]]\ntype = \"straight\"\nlength = 1\n[[segments]]\ntype = \"bend\"\nradius_d = 1\n",
+                "segments[1].direction",
+            ),
+            (
+                "[[segments]]\ntype = \"straight\"\nlength = 1\n[[segments]]\ntype = \"bend\"\nradius_d = 1\ndirection = \"up\"\ndirection_deg = 0\n",
+                "segments[1].direction_deg",
+            ),
+            (
+                "[[segments]]\ntype = \"straight\"\nlength = 1\n[[segments]]\ntype = \"bend\"\nlength = 1\n",
+                "segments[1].length",
+            ),
+            ("[[segments]]\ntype = \"elbow\"\n", "segments[0].type"),
+            ("[[segments]]\ntype = \"straight\"\nlength = 0\n", "segments[0].length"),
+        ];
+        for (body, field) in cases {
+            let e = parse_err(body);
+            assert_eq!(e.field_path(), Some(field), "{e}");
+        }
+    }
+
+    #[test]
+    fn generator_fields_are_checked() {
+        let cases = [
+            (
+                "[generator]\nbends = [1, 2]\nradii_d = [0.5]\n",
+                "generator.radii_d[0]",
+            ),
+            (
+                "[generator]\nbends = [1, 2]\nradii_d = []\n",
+                "generator.radii_d",
+            ),
+            (
+                "[generator]\nbends = [1, 2]\ndirections = []\n",
+                "generator.directions",
+            ),
+            (
+                "[generator]\nbends = [1, 2]\ndirections = [\"up\", \"north\"]\n",
+                "generator.directions[1]",
+            ),
+            (
+                "[generator]\nbends = [1, 2]\ndiameters_mm = [100, 200]\n",
+                "generator.diameters_mm[1]",
+            ),
+            ("[generator]\nbends = [1, 2, 3]\n", "generator.bends"),
+            (
+                "[generator]\nbends = 1\nlead_in_m = [0.3, 1.0]\n[start]\nbend = 0\n",
+                "start",
+            ),
+            (
+                "[generator]\nbends = 1\n[start]\nbend = 0\noffset_m = 2.0\n",
+                "start.offset_m",
+            ),
+            ("[generator]\nbends = 1\nwiggle = 3\n", "generator.wiggle"),
+            (
+                "[[segments]]\ntype = \"straight\"\nlength = 1\n[generator]\nbends = 1\n",
+                "generator",
+            ),
+        ];
+        for (body, field) in cases {
+            let e = parse_err(body);
+            assert_eq!(e.field_path(), Some(field), "{e}");
+        }
+    }
+
+    #[test]
+    fn start_and_expectations() {
+        let st = "[[segments]]\ntype = \"straight\"\nlength = 2\n";
+        let ok = format!(
+            "{st}[start]\noffset_m = 1.0\nroll_deg = 30\n\
+             [[expect]]\nagent = \"scripted\"\nsuccess = true\nmin_distance_m = 1.5\n\
+             [[expect]]\nagent = \"ppo\"\nmax_distance_m = 1.0\nmin_success_rate = 0.5\nepisodes = 10\n"
+        );
+        let sc = parse("t.toml", &format!("{HEAD}{ok}")).unwrap();
+        assert_eq!(sc.expect.len(), 2);
+        assert_eq!(sc.expect[0].success, Some(true));
+        assert_eq!(sc.expect[1].episodes, Some(10));
+        assert_eq!(sc.start.roll_deg, 30.0);
+
+        let cases = [
+            (format!("{st}[start]\nbend = 0\n"), "start.bend"),
+            (
+                format!("{st}[start]\nbend_fraction = 0.5\n"),
+                "start.bend_fraction",
+            ),
+            (format!("{st}[start]\noffset_m = 0.2\n"), "start.offset_m"),
+            (format!("{st}[[expect]]\nagent = \"\"\n"), "expect[0].agent"),
+            (
+                format!("{st}[[expect]]\nagent = \"a\"\nmin_distance_m = 2\nmax_distance_m = 1\n"),
+                "expect[0].max_distance_m",
+            ),
+            (
+                format!("{st}[[expect]]\nagent = \"a\"\nepisodes = 0\n"),
+                "expect[0].episodes",
+            ),
+            (
+                format!("{st}[[expect]]\nsuccess = true\n"),
+                "expect[0].agent",
+            ),
+            (
+                format!("{st}[episode]\nmax_steps = 0\n"),
+                "episode.max_steps",
+            ),
+        ];
+        for (body, field) in cases {
+            let e = parse_err(&body);
+            assert_eq!(e.field_path(), Some(field), "{e}");
+        }
+    }
+
+    #[test]
+    fn names_are_identifiers() {
+        let e = parse(
+            "t.toml",
+            "name = \"Has Space\"\ndescription = \"d\"\ndiameter_mm = 100\n",
+        )
+        .unwrap_err();
+        assert_eq!(e.field_path(), Some("name"));
+    }
+}

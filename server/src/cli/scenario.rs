@@ -155,6 +155,11 @@ fn show_text(sc: &Scenario, seed: u64) -> String {
     out
 }
 
+/// An `f32` as an `f64` rounded to micrometres, so JSON shows `0.1`, not `0.10000000149`.
+fn r(x: f32) -> f64 {
+    (f64::from(x) * 1e6).round() / 1e6
+}
+
 /// The `scenario show --json` document.
 fn show_json(sc: &Scenario, seed: u64) -> Value {
     let net: PipeNetwork = sc.network(seed);
@@ -164,15 +169,15 @@ fn show_json(sc: &Scenario, seed: u64) -> Value {
         .map(|seg| match seg.shape {
             SegmentShape::Straight { .. } => json!({
                 "type": "straight",
-                "s_start_m": seg.s_start,
-                "length_m": seg.length(),
+                "s_start_m": r(seg.s_start),
+                "length_m": r(seg.length()),
             }),
             SegmentShape::Bend { radius } => json!({
                 "type": "bend",
-                "s_start_m": seg.s_start,
-                "length_m": seg.length(),
-                "radius_d": radius / net.diameter,
-                "radius_m": radius,
+                "s_start_m": r(seg.s_start),
+                "length_m": r(seg.length()),
+                "radius_d": r(radius / net.diameter),
+                "radius_m": r(radius),
                 "direction_deg": seg.direction_deg,
                 "direction": seg.direction_deg.map(direction_name),
             }),
@@ -182,15 +187,16 @@ fn show_json(sc: &Scenario, seed: u64) -> Value {
         "name": sc.name,
         "description": sc.description,
         "kind": sc.kind_name(),
+        "summary": sc.summary(),
         "source": sc.source,
         "seed": seed,
-        "diameter_m": net.diameter,
+        "diameter_m": r(net.diameter),
         "max_steps": sc.episode.max_steps,
         "segments": segments,
-        "total_length_m": net.length(),
+        "total_length_m": r(net.length()),
         "bends": net.bends().count(),
-        "end_point_m": net.end_point().to_array(),
-        "start_arclength_m": sc.start_arclength(&net),
+        "end_point_m": net.end_point().to_array().map(r),
+        "start_arclength_m": r(sc.start_arclength(&net)),
         "start_roll_deg": sc.start.roll_deg,
     })
 }
@@ -231,6 +237,11 @@ mod tests {
         let j = show_json(&sc, 0);
         assert_eq!(j["segments"].as_array().unwrap().len(), 11);
         assert_eq!(j["bends"], 5);
+        assert_eq!(j["diameter_m"], 0.1);
+        assert_eq!(
+            j["total_length_m"].as_f64().map(|t| (t * 1e3).round()),
+            Some(6600.0)
+        );
     }
 
     #[test]

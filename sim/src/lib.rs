@@ -7,4 +7,5 @@
 pub mod physics;
 pub mod pipe;
 pub mod robot;
+pub mod scenario;
 pub mod world;

@@ -5,3 +5,4 @@
 //! it, and the environment steps both. Nothing here knows about policies, HTTP or rendering.
 
 pub mod pipe;
+pub mod sensors;

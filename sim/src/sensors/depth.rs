@@ -1065,4 +1065,98 @@ mod tests {
         assert_eq!(parsed.height, 32);
         assert!(toml::from_str::<DepthCameraConfig>("widht = 3").is_err());
     }
+
+    /// An `eval`-like network: 11 segments, sharp and smooth bends in all directions.
+    fn eval_like() -> PipeNetwork {
+        let bend = |radius_d, direction_deg| SegmentSpec::Bend {
+            radius_d,
+            direction_deg,
+        };
+        let st = |length| SegmentSpec::Straight { length };
+        PipeNetwork::new(
+            0.1,
+            vec![
+                st(1.0),
+                bend(1.0, 90.0),
+                st(0.5),
+                bend(2.0, 0.0),
+                st(0.6),
+                bend(1.0, 180.0),
+                st(0.4),
+                bend(2.0, 270.0),
+                st(0.5),
+                bend(1.0, 45.0),
+                st(1.0),
+            ],
+        )
+    }
+
+    /// Camera poses along the network: off-axis and slightly turned, looking ahead.
+    fn poses_along(net: &PipeNetwork, n: usize) -> Vec<Pose> {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        (0..n)
+            .map(|i| {
+                let f = net.frame_at(net.length() * i as Real / n as Real);
+                let off = f.rotation
+                    * Vector::new(
+                        0.0,
+                        rng.random_range(-0.02..0.02),
+                        rng.random_range(-0.02..0.02),
+                    );
+                let turn = Rotation::from_euler(
+                    rapier3d::glamx::EulerRot::ZYX,
+                    rng.random_range(-0.3..0.3),
+                    rng.random_range(-0.3..0.3),
+                    rng.random_range(-PI..PI),
+                );
+                Pose::from_parts(f.origin + off, (f.rotation * turn).normalize())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn renders_along_a_network_stay_in_range_and_match_single_rays() {
+        let net = eval_like();
+        let scene = DepthScene::new(&net);
+        let cam = camera();
+        let range = cam.config().range_m;
+        for pose in poses_along(&net, 40) {
+            let img = cam.render_vec(&scene, &pose);
+            assert!(img.iter().all(|v| (0.0..=1.0).contains(v)));
+            // Inside the pipe every view hits a wall somewhere within 1 m.
+            assert!(img.iter().any(|&v| v < 1.0));
+            for (row, col) in [(0, 0), (16, 16), (31, 5), (7, 29)] {
+                let dir = pose.rotation * cam.ray_direction(row, col);
+                let t = scene.cast_ray(pose.translation, dir, range);
+                let want = t.map_or(1.0, |t| t / range);
+                assert!((img[row * 32 + col] - want).abs() < 1e-5);
+            }
+        }
+    }
+
+    /// Timing (no assertion). Run in release:
+    /// `cargo test --release -p pirate-sim depth_render_timing -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn depth_render_timing() {
+        let net = eval_like();
+        let scene = DepthScene::new(&net);
+        let cam = camera();
+        let poses = poses_along(&net, 500);
+        let mut out = vec![0.0; 32 * 32];
+        let mut checksum = 0.0;
+        let start = std::time::Instant::now();
+        let reps = 10;
+        for _ in 0..reps {
+            for pose in &poses {
+                cam.render(&scene, pose, &mut out);
+                checksum += out[0];
+            }
+        }
+        let us = start.elapsed().as_secs_f64() * 1e6 / (reps * poses.len()) as f64;
+        eprintln!(
+            "depth render 32x32, {} segments: {us:.1} µs per image (checksum {checksum})",
+            net.segments.len()
+        );
+    }
 }

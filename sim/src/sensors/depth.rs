@@ -453,11 +453,9 @@ fn ray_torus(o: V3, d: V3, bend: f64, r: f64, lo: f64, hi: f64) -> Option<f64> {
     let df = |t: f64| ((4.0 * t + 3.0 * c3) * t + 2.0 * c2) * t + c1;
     let ddf = |t: f64| (12.0 * t + 6.0 * c3) * t + 2.0 * c2;
 
-    // Critical points of f': roots of f'' = 12t² + 6c3 t + 2c2.
-    let mut knots2 = [0.0; 4];
-    let mut n2 = 0;
-    knots2[n2] = 0.0;
-    n2 += 1;
+    // Critical points of f': roots of f'' = 12t² + 6c3 t + 2c2, sorted.
+    let mut knots2 = [0.0, len, len, len];
+    let mut n2 = 1;
     let disc = 36.0 * c3 * c3 - 96.0 * c2;
     if disc > 0.0 {
         let sq = disc.sqrt();
@@ -471,32 +469,28 @@ fn ray_torus(o: V3, d: V3, bend: f64, r: f64, lo: f64, hi: f64) -> Option<f64> {
     knots2[n2] = len;
     n2 += 1;
 
-    // Critical points of f: roots of f' on each monotone piece of f'.
-    let mut knots1 = [0.0; 6];
-    let mut n1 = 0;
-    knots1[n1] = 0.0;
-    n1 += 1;
+    // Walk the monotone pieces of f in order (their ends are the roots of f' on the
+    // monotone pieces of f'), found lazily: stop at the first root inside the wedge.
+    let in_wedge = |t: f64| {
+        let p = o + d * t;
+        p.x >= -SEAM_EPS && p.z <= SEAM_EPS
+    };
+    let mut start = 0.0;
     for w in knots2[..n2].windows(2) {
-        if let Some(t) = bracketed_root(&df, &ddf, w[0], w[1]) {
-            if t > 0.0 && t < len {
-                knots1[n1] = t;
-                n1 += 1;
+        if let Some(c) = bracketed_root(&df, &ddf, w[0], w[1]) {
+            if c > start && c < len {
+                if let Some(t) = bracketed_root(&f, &df, start, c) {
+                    if in_wedge(t) {
+                        return Some(lo + t);
+                    }
+                }
+                start = c;
             }
         }
     }
-    knots1[n1] = len;
-    n1 += 1;
-
-    // Roots of f on each monotone piece, in order; keep the first inside the wedge.
-    for w in knots1[..n1].windows(2) {
-        if let Some(t) = bracketed_root(&f, &df, w[0], w[1]) {
-            let p = o + d * t;
-            if p.x >= -SEAM_EPS && p.z <= SEAM_EPS {
-                return Some(lo + t);
-            }
-        }
-    }
-    None
+    bracketed_root(&f, &df, start, len)
+        .filter(|&t| in_wedge(t))
+        .map(|t| lo + t)
 }
 
 /// The root of `f` in `[a, b]` if `f` changes sign there (assumed monotone), by Newton

@@ -8,4 +8,5 @@ pub mod physics;
 pub mod pipe;
 pub mod robot;
 pub mod scenario;
+pub mod sensors;
 pub mod world;

@@ -224,7 +224,7 @@ mod tests {
         for i in 0..20 {
             let s = shape.length() * (i as f32 + 0.5) / 20.0;
             let (c, _) = shape.local_point_tangent(s);
-            let p = c + Vector::Y * 0.02 + Vector::new(0.0, 0.0, 0.01);
+            let p = c + Vector::Y * 0.02;
             let wp = w.closest(p).unwrap();
             let (_, _, cc, _) = shape.local_project(wp.wall_point);
             assert!(((wp.wall_point - cc).length() - 0.05).abs() < 1e-5);

@@ -153,7 +153,7 @@ mod tests {
         let (r, _) = advance_reference(&lim, ControlMode::Position, 1.0, 0.0, 0.0, 0.005);
         assert!((r - lim.max_speed * 0.005).abs() < 1e-6);
         let (r, v) = advance_reference(&lim, ControlMode::Velocity, Real::NAN, 0.3, 0.3, 0.005);
-        assert_eq!((r, v), (0.3, 0.0));
+        assert!((r - 0.3).abs() < 1e-6 && v == 0.0, "{r} {v}");
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! The command-line interface: one subcommand per module.
 
+pub mod bench;
 pub mod scenario;
 
 use clap::{Parser, Subcommand};
@@ -19,11 +20,14 @@ pub enum Command {
     /// List and inspect the pipe-network scenarios.
     #[command(subcommand)]
     Scenario(scenario::ScenarioCommand),
+    /// Measure single-thread physics, environment and depth-camera throughput.
+    Bench(bench::BenchArgs),
 }
 
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Scenario(cmd) => scenario::run(cmd),
+        Command::Bench(args) => bench::run(args),
     }
 }

@@ -70,7 +70,7 @@ impl PipeWall {
                 let u = radius - p.z;
                 let w = p.x;
                 let a = w.atan2(u);
-                if !(a >= 0.0 && a < FRAC_PI_2) {
+                if !(0.0..FRAC_PI_2).contains(&a) {
                     return None;
                 }
                 // Nearest centerline point: the centre of curvature plus `radius` towards p

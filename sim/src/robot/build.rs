@@ -160,18 +160,18 @@ pub fn spawn(
             .pose(*base * *pose)
             .can_sleep(false)
     };
-    let mut modules = [RigidBodyHandle::invalid(); NUM_MODULES];
-    for i in 0..NUM_MODULES {
+    let modules: [RigidBodyHandle; NUM_MODULES] = std::array::from_fn(|i| {
         let half = (parts.lengths[i] * 0.5 - p.body_radius).max(0.001);
-        let (h, _) = world.insert(
-            body(&parts.modules[i]),
-            ColliderBuilder::capsule_x(half, p.body_radius)
-                .mass(p.module_mass[i])
-                .friction(p.body_friction)
-                .collision_groups(robot_groups),
-        );
-        modules[i] = h;
-    }
+        world
+            .insert(
+                body(&parts.modules[i]),
+                ColliderBuilder::capsule_x(half, p.body_radius)
+                    .mass(p.module_mass[i])
+                    .friction(p.body_friction)
+                    .collision_groups(robot_groups),
+            )
+            .0
+    });
     let mut wheels = [RigidBodyHandle::invalid(); NUM_WHEELS];
     let mut wheel_colliders = [ColliderHandle::invalid(); NUM_WHEELS];
     for i in 0..NUM_WHEELS {

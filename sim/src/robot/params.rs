@@ -97,7 +97,7 @@ impl Default for RobotParams {
                 max_pos: 180f32.to_radians(),
                 max_speed: 1.5,
                 max_torque: 1.5,
-                stiffness: 20.0,
+                stiffness: 40.0,
                 damping: 0.5,
                 max_lead: 0.1,
             },

@@ -1,5 +1,8 @@
-//! Sensors of the robot: the depth camera (encoders and IMU read the physics state directly).
+//! Sensors of the robot: the depth camera, encoders, IMU and wheel contact forces.
 
 pub mod depth;
+pub mod noise;
+pub mod readings;
 
 pub use depth::{DepthCamera, DepthCameraConfig, DepthScene};
+pub use noise::NoiseConfig;

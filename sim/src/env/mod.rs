@@ -1,0 +1,337 @@
+//! The reinforcement-learning environment with Gymnasium semantics.
+//!
+//! `reset(seed)` builds the scenario's network for that seed and puts the robot at its start;
+//! `step(action)` applies the 12-D action for one control period and returns the observation,
+//! the reward, and whether the episode terminated (end point reached, or the simulation
+//! diverged) or was truncated (step limit).
+
+pub mod config;
+pub mod layout;
+
+pub use config::{EnvConfig, RewardWeights};
+pub use layout::{StateSet, KINEMATIC_LEN};
+
+use crate::robot::layout::{NUM_ACTUATORS, NUM_WHEELS};
+use crate::scenario::Scenario;
+use crate::sensors::{noise, readings, DepthCamera, DepthScene};
+use crate::world::{StartPose, World};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rapier3d::math::{Real, Vector};
+use serde::Serialize;
+
+/// An action: one value per actuator in [`crate::robot::ACTUATOR_NAMES`] order.
+pub type Action = [Real; NUM_ACTUATORS];
+
+/// Why an episode ended.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EndReason {
+    /// The front module reached the end point.
+    Success,
+    /// The step limit was reached.
+    StepLimit,
+    /// The simulation diverged (the text says how).
+    Diverged(String),
+}
+
+impl std::fmt::Display for EndReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EndReason::Success => write!(f, "success"),
+            EndReason::StepLimit => write!(f, "step limit"),
+            EndReason::Diverged(why) => write!(f, "diverged: {why}"),
+        }
+    }
+}
+
+/// Diagnostics returned with every observation.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Info {
+    /// Progress d: arclength of the front module along the centerline (m).
+    pub progress_m: Real,
+    /// Distance travelled since reset: d_t − d_0 (m).
+    pub distance_m: Real,
+    /// Total centerline length of the network (m).
+    pub network_length_m: Real,
+    /// Control steps since reset.
+    pub steps: u32,
+    /// Simulated time since reset (s).
+    pub sim_time_s: Real,
+    /// Normal force on each wheel (N).
+    pub wheel_forces_n: [Real; NUM_WHEELS],
+    /// Whether the front and the rear V are clamped.
+    pub clamped: [bool; 2],
+    /// Why the episode ended, once it has.
+    pub end: Option<EndReason>,
+}
+
+/// The result of one `step`.
+#[derive(Clone, Debug)]
+pub struct Step {
+    /// The observation after the step.
+    pub obs: Vec<Real>,
+    /// The reward for the step.
+    pub reward: Real,
+    /// The episode ended for good: success or divergence.
+    pub terminated: bool,
+    /// The episode was cut by the step limit.
+    pub truncated: bool,
+    /// Diagnostics.
+    pub info: Info,
+}
+
+/// The PIRATE environment over one scenario.
+pub struct Env {
+    scenario: Scenario,
+    config: EnvConfig,
+    camera: DepthCamera,
+    world: Option<World>,
+    scene: Option<DepthScene>,
+    rng: ChaCha8Rng,
+    depth: Vec<Real>,
+    d0: Real,
+    d_prev: Real,
+    steps: u32,
+    max_steps: u32,
+    ended: Option<EndReason>,
+}
+
+impl Env {
+    /// An environment over `scenario`; fails with a message when the config is invalid.
+    pub fn new(scenario: Scenario, config: EnvConfig) -> Result<Self, String> {
+        config.validate()?;
+        let camera = DepthCamera::new(config.camera)?;
+        let max_steps = config.max_steps.unwrap_or(scenario.episode.max_steps);
+        let pixels = config.camera.width * config.camera.height;
+        Ok(Self {
+            scenario,
+            config,
+            camera,
+            world: None,
+            scene: None,
+            rng: ChaCha8Rng::seed_from_u64(0),
+            depth: vec![1.0; pixels],
+            d0: 0.0,
+            d_prev: 0.0,
+            steps: 0,
+            max_steps,
+            ended: None,
+        })
+    }
+
+    /// Length of the observation vector.
+    pub fn observation_len(&self) -> usize {
+        layout::observation_len(self.config.state_set, self.depth.len())
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The simulated world of the current episode (after `reset`).
+    pub fn world(&self) -> Option<&World> {
+        self.world.as_ref()
+    }
+
+    /// The last depth image (filled on every visual observation).
+    pub fn depth_image(&self) -> &[Real] {
+        &self.depth
+    }
+
+    /// Starts an episode: the network for `seed`, the robot clamped at the scenario's start.
+    pub fn reset(&mut self, seed: u64) -> (Vec<Real>, Info) {
+        let network = self.scenario.network(seed);
+        let s_front = self.scenario.start_arclength(&network);
+        let start = StartPose {
+            s_front,
+            roll: self.scenario.start.roll_deg.to_radians(),
+            clamped: true,
+        };
+        self.scene = Some(DepthScene::new(&network));
+        let world = World::new(
+            network,
+            self.config.robot.clone(),
+            self.config.physics,
+            start,
+        );
+        self.world = Some(world);
+        self.rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5049_5241_5445);
+        self.steps = 0;
+        self.ended = None;
+        let d = self.progress();
+        self.d0 = d;
+        self.d_prev = d;
+        if let Err(e) = self.world_ref().check() {
+            self.ended = Some(EndReason::Diverged(format!("bad start pose: {e}")));
+        }
+        let obs = self.observe();
+        (obs, self.info())
+    }
+
+    fn world_ref(&self) -> &World {
+        self.world
+            .as_ref()
+            .expect("reset() before using the environment")
+    }
+
+    /// Progress d: the front module's arclength along the centerline (m).
+    pub fn progress(&self) -> Real {
+        let w = self.world_ref();
+        let p = w.pose(w.robot.handles.modules[0]).translation;
+        w.network.project(p).s
+    }
+
+    /// Applies `action` for one control period.
+    pub fn step(&mut self, action: &Action) -> Step {
+        if self.world.is_none() {
+            self.reset(0);
+        }
+        if self.ended.is_none() {
+            let substeps = self.config.substeps();
+            let world = self.world.as_mut().expect("world exists after reset");
+            world.set_action(action);
+            for _ in 0..substeps {
+                if let Err(e) = world.step() {
+                    self.ended = Some(EndReason::Diverged(e.to_string()));
+                    break;
+                }
+            }
+            self.steps += 1;
+        }
+        let diverged = matches!(self.ended, Some(EndReason::Diverged(_)));
+        let d = if diverged {
+            self.d_prev
+        } else {
+            self.progress()
+        };
+        let mut reward = self.config.reward.progress * (d - self.d_prev);
+        self.d_prev = d;
+        if !diverged {
+            let forces = readings::wheel_normal_forces(self.world_ref());
+            let clamped = readings::clamp_state(&forces);
+            let frac = clamped.iter().filter(|c| **c).count() as Real / 2.0;
+            reward += self.config.reward.clamping * frac;
+            if self.config.reward.camera_alignment != 0.0 {
+                reward += self.config.reward.camera_alignment * self.camera_alignment();
+            }
+            let length = self.world_ref().network.length();
+            if d >= length {
+                self.ended = Some(EndReason::Success);
+            } else if self.steps >= self.max_steps {
+                self.ended = Some(EndReason::StepLimit);
+            }
+        }
+        let obs = self.observe();
+        let terminated = matches!(
+            self.ended,
+            Some(EndReason::Success) | Some(EndReason::Diverged(_))
+        );
+        let truncated = matches!(self.ended, Some(EndReason::StepLimit));
+        Step {
+            obs,
+            reward: if reward.is_finite() { reward } else { 0.0 },
+            terminated,
+            truncated,
+            info: self.info(),
+        }
+    }
+
+    /// Cosine between the camera's viewing axis and the pipe's tangent at the camera.
+    pub fn camera_alignment(&self) -> Real {
+        let w = self.world_ref();
+        let cam = w.pose(w.robot.handles.camera);
+        let axis = cam.rotation * Vector::X;
+        let t = w.network.project(cam.translation).tangent;
+        axis.dot(t)
+    }
+
+    fn info(&self) -> Info {
+        let w = self.world_ref();
+        let forces = readings::wheel_normal_forces(w);
+        Info {
+            progress_m: self.d_prev,
+            distance_m: self.d_prev - self.d0,
+            network_length_m: w.network.length(),
+            steps: self.steps,
+            sim_time_s: w.time,
+            wheel_forces_n: forces,
+            clamped: readings::clamp_state(&forces),
+            end: self.ended.clone(),
+        }
+    }
+
+    fn observe(&mut self) -> Vec<Real> {
+        let n = self.config.noise;
+        let mut obs = Vec::with_capacity(self.observation_len());
+        let w = self.world.as_ref().expect("world exists after reset");
+        let block = |obs: &mut Vec<Real>, values: &mut [Real], std: Real, rng: &mut ChaCha8Rng| {
+            noise::add(values, std, rng);
+            obs.extend_from_slice(values);
+        };
+        let rng = &mut self.rng;
+        block(
+            &mut obs,
+            &mut readings::joint_positions(w),
+            n.joint_position,
+            rng,
+        );
+        block(
+            &mut obs,
+            &mut readings::joint_speeds(w),
+            n.joint_velocity,
+            rng,
+        );
+        let mut quats = Vec::with_capacity(24);
+        let mut positions = Vec::with_capacity(18);
+        for h in w.robot.handles.modules {
+            let p = w.pose(h);
+            quats.extend_from_slice(&p.rotation.to_array());
+            positions.extend_from_slice(&p.translation.to_array());
+        }
+        block(&mut obs, &mut quats, n.orientation, rng);
+        block(&mut obs, &mut positions, n.position, rng);
+        let mut wheels: Vec<Real> = w
+            .robot
+            .handles
+            .wheels
+            .iter()
+            .flat_map(|h| w.pose(*h).translation.to_array())
+            .collect();
+        block(&mut obs, &mut wheels, n.position, rng);
+        block(
+            &mut obs,
+            &mut readings::wheel_speeds(w),
+            n.wheel_velocity,
+            rng,
+        );
+        obs.extend_from_slice(&w.robot.action);
+        if self.config.state_set == StateSet::Visual {
+            let cam = w.pose(w.robot.handles.camera);
+            if let Some(scene) = &self.scene {
+                self.camera.render(scene, &cam, &mut self.depth);
+            }
+            noise::add(&mut self.depth, n.depth, rng);
+            for v in &mut self.depth {
+                *v = if v.is_finite() {
+                    v.clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+            }
+            obs.extend_from_slice(&self.depth);
+        }
+        for v in &mut obs {
+            if !v.is_finite() {
+                *v = 0.0;
+            }
+        }
+        obs
+    }
+}

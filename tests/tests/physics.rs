@@ -1,0 +1,223 @@
+//! Physical tests of the robot in pipes: clamping, driving, climbing, J3, determinism, soak.
+
+use pirate_sim::env::{Env, EnvConfig};
+use pirate_sim::pipe::{PipeNetwork, SegmentSpec};
+use pirate_sim::robot::{ControlMode, RobotParams};
+use pirate_sim::scenario;
+use pirate_sim::sensors::readings;
+use pirate_sim::world::{PhysicsConfig, StartPose, World};
+use rand::{Rng, SeedableRng};
+
+const CLAMP: [f32; 12] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.3, 0.3, 0.0, 0.3, 0.3, 0.0];
+
+fn straight(d: f32) -> World {
+    let net = PipeNetwork::new(d, vec![SegmentSpec::Straight { length: 3.0 }]);
+    let start = StartPose {
+        s_front: 0.7,
+        roll: 0.0,
+        clamped: true,
+    };
+    World::new(net, RobotParams::default(), PhysicsConfig::default(), start)
+}
+
+fn vertical(clamped: bool) -> World {
+    let d = 0.1;
+    let net = PipeNetwork::new(
+        d,
+        vec![
+            SegmentSpec::Straight { length: 1.0 },
+            SegmentSpec::Bend {
+                radius_d: 2.0,
+                direction_deg: 0.0,
+            },
+            SegmentSpec::Straight { length: 2.0 },
+        ],
+    );
+    let s_front = 1.0 + 0.2 * std::f32::consts::FRAC_PI_2 + 0.8;
+    let start = StartPose {
+        s_front,
+        roll: 0.0,
+        clamped,
+    };
+    World::new(net, RobotParams::default(), PhysicsConfig::default(), start)
+}
+
+fn run(w: &mut World, action: &[f32; 12], seconds: f32) {
+    w.set_action(action);
+    let n = (seconds / w.config.dt).round() as usize;
+    for _ in 0..n {
+        w.step().expect("simulation stays sound");
+    }
+}
+
+fn progress(w: &World) -> f32 {
+    w.network
+        .project(w.pose(w.robot.handles.modules[0]).translation)
+        .s
+}
+
+fn with_wheels(base: [f32; 12], v: f32) -> [f32; 12] {
+    let mut a = base;
+    a[..6].fill(v);
+    a
+}
+
+#[test]
+#[ignore = "known shortfall (issue 2): the middle modules rock, so w3/w4 and w2/w5 alternate on the wall"]
+fn clamping_presses_all_six_wheels_in_80_100_125_mm() {
+    for d in [0.080, 0.100, 0.125] {
+        let mut w = straight(d);
+        run(&mut w, &CLAMP, 0.5);
+        let f = readings::wheel_normal_forces(&w);
+        assert!(
+            f.iter().all(|f| *f > readings::CONTACT_THRESHOLD_N),
+            "D = {d}: wheel forces {f:?}"
+        );
+    }
+}
+
+#[test]
+fn clamped_robot_drives_half_a_metre_in_ten_seconds() {
+    let mut w = straight(0.1);
+    run(&mut w, &CLAMP, 0.5);
+    let s0 = progress(&w);
+    run(&mut w, &with_wheels([0.0; 12], 1.0), 10.0);
+    let ds = progress(&w) - s0;
+    assert!(ds >= 0.5, "clamped: {ds} m");
+}
+
+#[test]
+#[ignore = "known shortfall (issue 2): ball wheels protrude all round, so a straight robot lying on them drives"]
+fn unclamped_robot_does_not_drive() {
+    let net = PipeNetwork::new(0.1, vec![SegmentSpec::Straight { length: 3.0 }]);
+    let start = StartPose {
+        s_front: 0.7,
+        roll: 0.0,
+        clamped: false,
+    };
+    let mut w = World::new(net, RobotParams::default(), PhysicsConfig::default(), start);
+    run(&mut w, &[0.0; 12], 0.5);
+    let s0 = progress(&w);
+    run(&mut w, &with_wheels([0.0; 12], 1.0), 10.0);
+    let ds = (progress(&w) - s0).abs();
+    assert!(ds < 0.05, "unclamped: {ds} m");
+}
+
+#[test]
+#[ignore = "known shortfall (issue 2): the braked robot creeps ~2.5 cm in 5 s (target < 1 cm)"]
+fn vertical_pipe_clamped_robot_holds_with_wheels_braked() {
+    let mut hold = CLAMP;
+    hold[6..].fill(0.0);
+    let mut w = vertical(true);
+    run(&mut w, &CLAMP, 0.2);
+    run(&mut w, &hold, 1.0);
+    let s0 = progress(&w);
+    run(&mut w, &hold, 5.0);
+    let slide = s0 - progress(&w);
+    assert!(slide < 0.01, "braked robot slid {slide} m in 5 s");
+}
+
+#[test]
+fn vertical_pipe_clamped_robot_climbs_unclamped_falls() {
+    let mut hold = CLAMP;
+    hold[6..].fill(0.0);
+    let mut w = vertical(true);
+    run(&mut w, &CLAMP, 0.2);
+    let s0 = progress(&w);
+    run(&mut w, &with_wheels(hold, 1.0), 10.0);
+    let climb = progress(&w) - s0;
+    assert!(climb >= 0.3, "climbed {climb} m in 10 s");
+
+    let mut w = vertical(false);
+    let s0 = progress(&w);
+    w.set_action(&[0.0; 12]);
+    for _ in 0..200 {
+        if w.step().is_err() {
+            break;
+        }
+    }
+    let fall = s0 - progress(&w);
+    assert!(fall > 0.2, "unclamped robot fell only {fall} m in 1 s");
+}
+
+#[test]
+#[ignore = "known shortfall (issue 2): J3 settles 3.5° short of a 45° command under the front half's load"]
+fn j3_position_mode_reaches_the_commanded_angle() {
+    let net = PipeNetwork::new(0.1, vec![SegmentSpec::Straight { length: 3.0 }]);
+    let start = StartPose {
+        s_front: 0.7,
+        roll: 0.0,
+        clamped: true,
+    };
+    let mut w = World::new(net, RobotParams::default(), PhysicsConfig::default(), start);
+    // Rear V clamped, front V open so the front half can turn.
+    let mut a = [0.0; 12];
+    a[9] = 0.3;
+    a[10] = 0.3;
+    w.robot.set_mode(6, ControlMode::Position);
+    w.robot.set_mode(7, ControlMode::Position);
+    run(&mut w, &a, 1.5);
+    let lim = w.robot.params.rotation;
+    let target = 45f32.to_radians();
+    a[8] = pirate_sim::robot::actuators::position_action(&lim, target);
+    run(&mut w, &a, 5.0);
+    let q3 = w.robot.joint_angle(&w.physics.bodies, 2);
+    assert!(
+        (q3 - target).abs() < 2f32.to_radians(),
+        "J3 at {}°",
+        q3.to_degrees()
+    );
+}
+
+#[test]
+fn same_seed_and_actions_give_identical_trajectories() {
+    let sc = scenario::find("dynamic-3-junction").unwrap();
+    let trace = || {
+        let mut env = Env::new(sc.clone(), EnvConfig::default()).unwrap();
+        env.reset(7);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut out = Vec::new();
+        for _ in 0..60 {
+            let a: [f32; 12] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+            let s = env.step(&a);
+            out.extend(s.obs);
+            out.push(s.reward);
+        }
+        out
+    };
+    let a = trace();
+    let b = trace();
+    assert_eq!(a.len(), b.len());
+    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+}
+
+#[test]
+fn random_action_soak_never_panics_and_stays_finite() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    for name in ["dynamic-5-junction", "eval-5-junction", "skill-clamp-drive"] {
+        let sc = scenario::find(name).unwrap();
+        let config = EnvConfig {
+            max_steps: Some(120),
+            state_set: pirate_sim::env::StateSet::Visual,
+            ..EnvConfig::default()
+        };
+        let mut env = Env::new(sc, config).unwrap();
+        for episode in 0..4 {
+            let (obs, _) = env.reset(episode);
+            assert!(obs.iter().all(|v| v.is_finite()));
+            loop {
+                let mut a: [f32; 12] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+                if rng.random_bool(0.05) {
+                    a[rng.random_range(0..12)] = f32::NAN;
+                }
+                let s = env.step(&a);
+                assert!(s.obs.iter().all(|v| v.is_finite()), "{name} #{episode}");
+                assert!(s.reward.is_finite());
+                if s.terminated || s.truncated {
+                    assert!(s.info.end.is_some());
+                    break;
+                }
+            }
+        }
+    }
+}

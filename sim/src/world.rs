@@ -134,26 +134,40 @@ impl World {
         self.robot.set_action(action);
     }
 
-    /// Advances the physics by one step, then checks the state is sound.
+    /// Advances the physics by one step, then checks every body's state is finite.
+    ///
+    /// The costlier out-of-pipe test is [`World::check`], run once per control step.
     pub fn step(&mut self) -> Result<(), Divergence> {
         self.robot.apply(&mut self.physics, self.config.dt);
         self.physics.step();
         self.robot
             .integrate_encoders(&self.physics.bodies, self.config.dt);
         self.time += self.config.dt;
-        self.check()
+        self.check_finite()
+    }
+
+    /// Checks every robot body's position and velocities are finite.
+    pub fn check_finite(&self) -> Result<(), Divergence> {
+        for (k, h) in self.robot.bodies().enumerate() {
+            let b = &self.physics.bodies[h];
+            if !(b.translation().is_finite() && b.linvel().is_finite() && b.angvel().is_finite()) {
+                return Err(Divergence::NonFinite(body_name(k)));
+            }
+        }
+        Ok(())
     }
 
     /// Checks every robot body is finite and inside the pipe.
     pub fn check(&self) -> Result<(), Divergence> {
+        self.check_finite()?;
         let limit = self.network.radius() + 0.02;
         for (k, h) in self.robot.bodies().enumerate() {
-            let b = &self.physics.bodies[h];
-            let p = b.translation();
-            if !(p.is_finite() && b.linvel().is_finite() && b.angvel().is_finite()) {
-                return Err(Divergence::NonFinite(body_name(k)));
-            }
-            if self.network.project(p).lateral > limit {
+            if self
+                .network
+                .project(self.physics.bodies[h].translation())
+                .lateral
+                > limit
+            {
                 return Err(Divergence::OutOfPipe(body_name(k)));
             }
         }

@@ -10,12 +10,12 @@ use rand::{Rng, SeedableRng};
 
 const CLAMP: [f32; 12] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.3, 0.3, 0.0, 0.3, 0.3, 0.0];
 
-fn straight(d: f32) -> World {
+fn straight(d: f32, clamped: bool) -> World {
     let net = PipeNetwork::new(d, vec![SegmentSpec::Straight { length: 3.0 }]);
     let start = StartPose {
         s_front: 0.7,
         roll: 0.0,
-        clamped: true,
+        clamped,
     };
     World::new(net, RobotParams::default(), PhysicsConfig::default(), start)
 }
@@ -66,7 +66,7 @@ fn with_wheels(base: [f32; 12], v: f32) -> [f32; 12] {
 #[ignore = "known shortfall (issue 2): the middle modules rock, so w3/w4 and w2/w5 alternate on the wall"]
 fn clamping_presses_all_six_wheels_in_80_100_125_mm() {
     for d in [0.080, 0.100, 0.125] {
-        let mut w = straight(d);
+        let mut w = straight(d, true);
         run(&mut w, &CLAMP, 0.5);
         let f = readings::wheel_normal_forces(&w);
         assert!(
@@ -78,7 +78,7 @@ fn clamping_presses_all_six_wheels_in_80_100_125_mm() {
 
 #[test]
 fn clamped_robot_drives_half_a_metre_in_ten_seconds() {
-    let mut w = straight(0.1);
+    let mut w = straight(0.1, true);
     run(&mut w, &CLAMP, 0.5);
     let s0 = progress(&w);
     run(&mut w, &with_wheels([0.0; 12], 1.0), 10.0);
@@ -89,13 +89,7 @@ fn clamped_robot_drives_half_a_metre_in_ten_seconds() {
 #[test]
 #[ignore = "known shortfall (issue 2): ball wheels protrude all round, so a straight robot lying on them drives"]
 fn unclamped_robot_does_not_drive() {
-    let net = PipeNetwork::new(0.1, vec![SegmentSpec::Straight { length: 3.0 }]);
-    let start = StartPose {
-        s_front: 0.7,
-        roll: 0.0,
-        clamped: false,
-    };
-    let mut w = World::new(net, RobotParams::default(), PhysicsConfig::default(), start);
+    let mut w = straight(0.1, false);
     run(&mut w, &[0.0; 12], 0.5);
     let s0 = progress(&w);
     run(&mut w, &with_wheels([0.0; 12], 1.0), 10.0);
@@ -143,13 +137,7 @@ fn vertical_pipe_clamped_robot_climbs_unclamped_falls() {
 #[test]
 #[ignore = "known shortfall (issue 2): J3 settles 3.5° short of a 45° command under the front half's load"]
 fn j3_position_mode_reaches_the_commanded_angle() {
-    let net = PipeNetwork::new(0.1, vec![SegmentSpec::Straight { length: 3.0 }]);
-    let start = StartPose {
-        s_front: 0.7,
-        roll: 0.0,
-        clamped: true,
-    };
-    let mut w = World::new(net, RobotParams::default(), PhysicsConfig::default(), start);
+    let mut w = straight(0.1, true);
     // Rear V clamped, front V open so the front half can turn.
     let mut a = [0.0; 12];
     a[9] = 0.3;

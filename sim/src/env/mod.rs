@@ -197,11 +197,11 @@ impl Env {
             let substeps = self.config.substeps();
             let world = self.world.as_mut().expect("world exists after reset");
             world.set_action(action);
-            for _ in 0..substeps {
-                if let Err(e) = world.step() {
-                    self.ended = Some(EndReason::Diverged(e.to_string()));
-                    break;
-                }
+            let outcome = (0..substeps)
+                .try_for_each(|_| world.step())
+                .and_then(|()| world.check());
+            if let Err(e) = outcome {
+                self.ended = Some(EndReason::Diverged(e.to_string()));
             }
             self.steps += 1;
         }
@@ -213,8 +213,8 @@ impl Env {
         };
         let mut reward = self.config.reward.progress * (d - self.d_prev);
         self.d_prev = d;
+        let forces = readings::wheel_normal_forces(self.world_ref());
         if !diverged {
-            let forces = readings::wheel_normal_forces(self.world_ref());
             let clamped = readings::clamp_state(&forces);
             let frac = clamped.iter().filter(|c| **c).count() as Real / 2.0;
             reward += self.config.reward.clamping * frac;
@@ -239,7 +239,7 @@ impl Env {
             reward: if reward.is_finite() { reward } else { 0.0 },
             terminated,
             truncated,
-            info: self.info(),
+            info: self.info_with(forces),
         }
     }
 
@@ -253,8 +253,11 @@ impl Env {
     }
 
     fn info(&self) -> Info {
+        self.info_with(readings::wheel_normal_forces(self.world_ref()))
+    }
+
+    fn info_with(&self, forces: [Real; NUM_WHEELS]) -> Info {
         let w = self.world_ref();
-        let forces = readings::wheel_normal_forces(w);
         Info {
             progress_m: self.d_prev,
             distance_m: self.d_prev - self.d0,

@@ -99,6 +99,11 @@ fn as_wall(shape: &dyn Shape) -> Option<&PipeWall> {
     shape.as_shape::<PipeWall>()
 }
 
+/// Whether either shape is a pipe wall (which only answers contact-manifold queries).
+fn involves_wall(g1: &dyn Shape, g2: &dyn Shape) -> bool {
+    as_wall(g1).is_some() || as_wall(g2).is_some()
+}
+
 impl PersistentQueryDispatcher<ContactManifoldData, ContactData> for PipeDispatcher {
     fn contact_manifolds(
         &self,
@@ -128,7 +133,7 @@ impl PersistentQueryDispatcher<ContactManifoldData, ContactData> for PipeDispatc
         prediction: Real,
         manifold: &mut ContactManifold,
     ) -> Result<(), Unsupported> {
-        if as_wall(g1).is_some() || as_wall(g2).is_some() {
+        if involves_wall(g1, g2) {
             return Err(Unsupported);
         }
         DefaultQueryDispatcher.contact_manifold_convex_convex(
@@ -150,7 +155,7 @@ impl QueryDispatcher for PipeDispatcher {
         g1: &dyn Shape,
         g2: &dyn Shape,
     ) -> Result<ShapeIntersection, Unsupported> {
-        if as_wall(g1).is_some() || as_wall(g2).is_some() {
+        if involves_wall(g1, g2) {
             return Err(Unsupported);
         }
         DefaultQueryDispatcher.intersection_test(pos12, g1, g2)
@@ -162,7 +167,7 @@ impl QueryDispatcher for PipeDispatcher {
         g1: &dyn Shape,
         g2: &dyn Shape,
     ) -> Result<ShapeDistance, Unsupported> {
-        if as_wall(g1).is_some() || as_wall(g2).is_some() {
+        if involves_wall(g1, g2) {
             return Err(Unsupported);
         }
         DefaultQueryDispatcher.distance(pos12, g1, g2)
@@ -175,7 +180,7 @@ impl QueryDispatcher for PipeDispatcher {
         g2: &dyn Shape,
         prediction: Real,
     ) -> Result<Option<Contact>, Unsupported> {
-        if as_wall(g1).is_some() || as_wall(g2).is_some() {
+        if involves_wall(g1, g2) {
             return Err(Unsupported);
         }
         DefaultQueryDispatcher.contact(pos12, g1, g2, prediction)
@@ -188,7 +193,7 @@ impl QueryDispatcher for PipeDispatcher {
         g2: &dyn Shape,
         max_dist: Real,
     ) -> Result<ClosestPoints, Unsupported> {
-        if as_wall(g1).is_some() || as_wall(g2).is_some() {
+        if involves_wall(g1, g2) {
             return Err(Unsupported);
         }
         DefaultQueryDispatcher.closest_points(pos12, g1, g2, max_dist)
@@ -202,7 +207,7 @@ impl QueryDispatcher for PipeDispatcher {
         g2: &dyn Shape,
         options: ShapeCastOptions,
     ) -> Result<Option<ShapeCastHit>, Unsupported> {
-        if as_wall(g1).is_some() || as_wall(g2).is_some() {
+        if involves_wall(g1, g2) {
             return Err(Unsupported);
         }
         DefaultQueryDispatcher.cast_shapes(pos12, local_vel12, g1, g2, options)
@@ -218,7 +223,7 @@ impl QueryDispatcher for PipeDispatcher {
         end_time: Real,
         stop_at_penetration: bool,
     ) -> Result<Option<ShapeCastHit>, Unsupported> {
-        if as_wall(g1).is_some() || as_wall(g2).is_some() {
+        if involves_wall(g1, g2) {
             return Err(Unsupported);
         }
         DefaultQueryDispatcher.cast_shapes_nonlinear(

@@ -78,7 +78,7 @@ pub struct PartPoses {
     pub wheel_module: [usize; NUM_WHEELS],
     /// Camera pose.
     pub camera: Pose,
-    /// Joint points J1..J6.
+    /// Joint points J1..J6 (J6 is the camera pivot).
     pub joint_points: [Vector; NUM_JOINTS],
     /// x of the robot's front (front of w1).
     pub front_x: Real,
@@ -130,10 +130,8 @@ pub fn part_poses(p: &RobotParams, posture: &Posture) -> PartPoses {
         wheels[i] = Pose::from_parts(wheel_points[i], modules[wheel_module[i]].rotation);
     }
     let cam_rot = modules[0].rotation * Rotation::from_axis_angle(Vector::Y, -q6);
-    let camera = Pose::from_parts(
-        nose + modules[0].rotation * Vector::X * p.camera_offset,
-        cam_rot,
-    );
+    let j6 = nose + modules[0].rotation * Vector::X * p.camera_offset;
+    let camera = Pose::from_parts(j6, cam_rot);
     let front_x = (nose + modules[0].rotation * Vector::X * p.wheel_radius).x;
     PartPoses {
         modules,
@@ -141,7 +139,7 @@ pub fn part_poses(p: &RobotParams, posture: &Posture) -> PartPoses {
         wheels,
         wheel_module,
         camera,
-        joint_points: [j1, j2, j3, j4, j5, nose],
+        joint_points: [j1, j2, j3, j4, j5, j6],
         front_x,
     }
 }
@@ -223,7 +221,7 @@ pub fn spawn(
         revolute(modules[2], modules[3], j[2], Vector::X),
         revolute(modules[3], modules[4], j[3], Vector::Y),
         revolute(modules[4], modules[5], j[4], -Vector::Y),
-        revolute(modules[0], camera, parts.camera.translation, -Vector::Y),
+        revolute(modules[0], camera, j[5], -Vector::Y),
     ];
     let axle_axis = [
         Vector::Y,

@@ -25,7 +25,7 @@ impl Default for PhysicsConfig {
     fn default() -> Self {
         Self {
             dt: 1.0 / 200.0,
-            solver_iterations: 4,
+            solver_iterations: 8,
             gravity: 9.81,
             contact_frequency: 300.0,
         }
@@ -91,6 +91,7 @@ impl World {
         physics.integration_parameters.length_unit = 0.1;
         physics.integration_parameters.contact_clustering = false;
         physics.integration_parameters.warmstart_joints = true;
+        physics.integration_parameters.friction_model = FrictionModel::Coulomb;
         physics
             .integration_parameters
             .static_contact_softness
@@ -103,7 +104,8 @@ impl World {
             let collider = ColliderBuilder::new(SharedShape::new(wall))
                 .position(seg.pose)
                 .collision_groups(pipe_groups)
-                .friction(1.0)
+                // The wall takes the robot's coefficient: `Min` wins over the default rule.
+                .friction(Real::MAX)
                 .friction_combine_rule(CoefficientCombineRule::Min);
             physics.colliders.insert(collider);
         }

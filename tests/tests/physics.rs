@@ -63,7 +63,6 @@ fn with_wheels(base: [f32; 12], v: f32) -> [f32; 12] {
 }
 
 #[test]
-#[ignore = "known shortfall (issue 2): the middle modules rock, so w3/w4 and w2/w5 alternate on the wall"]
 fn clamping_presses_all_six_wheels_in_80_100_125_mm() {
     for d in [0.080, 0.100, 0.125] {
         let mut w = straight(d, true);
@@ -135,7 +134,7 @@ fn vertical_pipe_clamped_robot_climbs_unclamped_falls() {
 }
 
 #[test]
-#[ignore = "known shortfall (issue 2): J3 settles 3.5° short of a 45° command under the front half's load"]
+#[ignore = "known shortfall (issue 2): J3 settles 2.0° short of a 45° command under the front half's load (target < 2°)"]
 fn j3_position_mode_reaches_the_commanded_angle() {
     let mut w = straight(0.1, true);
     // Rear V clamped, front V open so the front half can turn.

@@ -182,7 +182,6 @@ pub fn spawn(
                     Vector::splat(p.wheel_inertia),
                 ))
                 .friction(p.wheel_friction)
-                .friction_combine_rule(CoefficientCombineRule::Max)
                 .collision_groups(robot_groups),
         );
         wheels[i] = h;

@@ -119,7 +119,7 @@ impl World {
         let s_ref = start.s_front - parts.front_x;
         let frame = network.frame_at(s_ref);
         let rot = frame.rotation * Rotation::from_axis_angle(Vector::X, start.roll);
-        let drop = network.radius() - params.wheel_radius;
+        let drop = network.radius() - params.wheel_reach();
         let base = Pose::from_parts(frame.origin - (rot * Vector::Z) * drop, rot);
         let robot = Robot::spawn(&mut physics, params, &posture, &base);
         Self {

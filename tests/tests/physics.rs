@@ -2,6 +2,7 @@
 
 use pirate_sim::env::{Env, EnvConfig};
 use pirate_sim::pipe::{PipeNetwork, SegmentSpec};
+use pirate_sim::robot::actuators::position_action;
 use pirate_sim::robot::{ControlMode, RobotParams};
 use pirate_sim::scenario;
 use pirate_sim::sensors::readings;
@@ -11,10 +12,14 @@ use rand::{Rng, SeedableRng};
 const CLAMP: [f32; 12] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.3, 0.3, 0.0, 0.3, 0.3, 0.0];
 
 fn straight(d: f32, clamped: bool) -> World {
+    straight_rolled(d, clamped, 0.0)
+}
+
+fn straight_rolled(d: f32, clamped: bool, roll: f32) -> World {
     let net = PipeNetwork::new(d, vec![SegmentSpec::Straight { length: 3.0 }]);
     let start = StartPose {
         s_front: 0.7,
-        roll: 0.0,
+        roll,
         clamped,
     };
     World::new(net, RobotParams::default(), PhysicsConfig::default(), start)
@@ -85,19 +90,21 @@ fn clamped_robot_drives_half_a_metre_in_ten_seconds() {
     assert!(ds >= 0.5, "clamped: {ds} m");
 }
 
+/// A straight robot dropped into the pipe at any roll tips onto its shell: its wheels stick
+/// out only on their clamping sides, so resting on them is an unstable balance.
 #[test]
-#[ignore = "known shortfall (issue 2): ball wheels protrude all round, so a straight robot lying on them drives"]
 fn unclamped_robot_does_not_drive() {
-    let mut w = straight(0.1, false);
-    run(&mut w, &[0.0; 12], 0.5);
-    let s0 = progress(&w);
-    run(&mut w, &with_wheels([0.0; 12], 1.0), 10.0);
-    let ds = (progress(&w) - s0).abs();
-    assert!(ds < 0.05, "unclamped: {ds} m");
+    for roll in [1.0f32, 2.0, 3.0, -1.5, 0.5, 0.2] {
+        let mut w = straight_rolled(0.1, false, roll);
+        run(&mut w, &[0.0; 12], 2.0);
+        let s0 = progress(&w);
+        run(&mut w, &with_wheels([0.0; 12], 1.0), 10.0);
+        let ds = (progress(&w) - s0).abs();
+        assert!(ds < 0.05, "unclamped at roll {roll}: {ds} m");
+    }
 }
 
 #[test]
-#[ignore = "known shortfall (issue 2): the braked robot creeps ~2.5 cm in 5 s (target < 1 cm)"]
 fn vertical_pipe_clamped_robot_holds_with_wheels_braked() {
     let mut hold = CLAMP;
     hold[6..].fill(0.0);
@@ -107,7 +114,7 @@ fn vertical_pipe_clamped_robot_holds_with_wheels_braked() {
     let s0 = progress(&w);
     run(&mut w, &hold, 5.0);
     let slide = s0 - progress(&w);
-    assert!(slide < 0.01, "braked robot slid {slide} m in 5 s");
+    assert!(slide.abs() < 0.01, "braked robot slid {slide} m in 5 s");
 }
 
 #[test]
@@ -133,27 +140,32 @@ fn vertical_pipe_clamped_robot_climbs_unclamped_falls() {
     assert!(fall > 0.2, "unclamped robot fell only {fall} m in 1 s");
 }
 
+/// The Enter Turn configuration of the paper's Table II: the rear V holds the robot in
+/// position mode a little past its clamp angles, the front V is straight, J3 turns the front
+/// half.
 #[test]
-#[ignore = "known shortfall (issue 2): J3 settles 2.0° short of a 45° command under the front half's load (target < 2°)"]
 fn j3_position_mode_reaches_the_commanded_angle() {
     let mut w = straight(0.1, true);
-    // Rear V clamped, front V open so the front half can turn.
+    let p = w.robot.params.clone();
+    let (outer, inner) = p.clamp_angles(0.1).unwrap();
     let mut a = [0.0; 12];
-    a[9] = 0.3;
-    a[10] = 0.3;
-    w.robot.set_mode(6, ControlMode::Position);
-    w.robot.set_mode(7, ControlMode::Position);
+    a[9] = position_action(&p.bending, inner + 0.05);
+    a[10] = position_action(&p.bending, outer + 0.05);
+    for i in [6, 7, 9, 10] {
+        w.robot.set_mode(i, ControlMode::Position);
+    }
     run(&mut w, &a, 1.5);
-    let lim = w.robot.params.rotation;
-    let target = 45f32.to_radians();
-    a[8] = pirate_sim::robot::actuators::position_action(&lim, target);
-    run(&mut w, &a, 5.0);
-    let q3 = w.robot.joint_angle(&w.physics.bodies, 2);
-    assert!(
-        (q3 - target).abs() < 2f32.to_radians(),
-        "J3 at {}°",
-        q3.to_degrees()
-    );
+    for deg in [45.0f32, -90.0, 10.0] {
+        let target = deg.to_radians();
+        a[8] = position_action(&p.rotation, target);
+        run(&mut w, &a, 3.0);
+        let q3 = w.robot.joint_angle(&w.physics.bodies, 2);
+        assert!(
+            (q3 - target).abs() < 2f32.to_radians(),
+            "J3 at {}° for {deg}°",
+            q3.to_degrees()
+        );
+    }
 }
 
 #[test]

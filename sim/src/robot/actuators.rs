@@ -44,9 +44,10 @@ pub fn wrap_angle(a: Real) -> Real {
 /// Advances a servo's reference angle by one substep of `dt` seconds.
 ///
 /// Velocity mode integrates the commanded speed; position mode slews towards the commanded
-/// position at the actuator's top speed. Either way the reference stays within `max_lead` of
-/// the measured angle `q` (so a stalled actuator pushes instead of winding up) and, for
-/// joints, within the range. Returns the new reference and the feed-forward speed.
+/// position at the actuator's top speed. The reference does not run more than `max_lead`
+/// ahead of the measured angle `q` (so a stalled actuator pushes instead of winding up), but
+/// a position servo pushed off its set-point keeps its reference there and pushes back up to
+/// its torque limit. Joint references stay within the range. Returns the new reference and the feed-forward speed.
 pub fn advance_reference(
     lim: &ActuatorLimits,
     mode: ControlMode,
@@ -60,20 +61,26 @@ pub fn advance_reference(
     } else {
         0.0
     };
-    let (mut r, speed) = match mode {
+    let (mut r, speed, target) = match mode {
         ControlMode::Velocity => {
             let v = a * lim.max_speed;
-            (reference + v * dt, v)
+            (reference + v * dt, v, None)
         }
         ControlMode::Position => {
             let target = position_setpoint(lim, a);
             let step = (target - reference).clamp(-lim.max_speed * dt, lim.max_speed * dt);
-            (reference + step, 0.0)
+            (reference + step, 0.0, Some(target))
         }
     };
     let lead = wrap_angle(r - q);
     if lead.abs() > lim.max_lead {
-        r = q + lim.max_lead * lead.signum();
+        let limited = q + lim.max_lead * lead.signum();
+        // A position servo holds its set-point against a load pushing the joint away from it:
+        // the lead limit only keeps the reference from running ahead towards the target.
+        let towards_target = target.is_none_or(|t| (t - limited).abs() <= (t - r).abs());
+        if towards_target {
+            r = limited;
+        }
     }
     if lim.min_pos.is_finite() {
         r = r.clamp(lim.min_pos, lim.max_pos);

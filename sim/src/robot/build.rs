@@ -125,14 +125,18 @@ pub fn part_poses(p: &RobotParams, posture: &Posture) -> PartPoses {
     }
     let wheel_points = [nose, j1, (j3 + j2) * 0.5, (j4 + j3) * 0.5, j5, tail];
     let wheel_module = [0, 1, 2, 3, 4, 5];
+    // Apex wheels clamp on the +z wall, the others on the −z wall.
+    let wheel_side: [Real; NUM_WHEELS] = [-1.0, 1.0, -1.0, -1.0, 1.0, -1.0];
     let mut wheels = [Pose::IDENTITY; NUM_WHEELS];
     for i in 0..NUM_WHEELS {
-        wheels[i] = Pose::from_parts(wheel_points[i], modules[wheel_module[i]].rotation);
+        let rot = modules[wheel_module[i]].rotation;
+        let centre = wheel_points[i] + rot * Vector::Z * (wheel_side[i] * p.wheel_offset);
+        wheels[i] = Pose::from_parts(centre, rot);
     }
     let cam_rot = modules[0].rotation * Rotation::from_axis_angle(Vector::Y, -q6);
     let j6 = nose + modules[0].rotation * Vector::X * p.camera_offset;
     let camera = Pose::from_parts(j6, cam_rot);
-    let front_x = (nose + modules[0].rotation * Vector::X * p.wheel_radius).x;
+    let front_x = wheels[0].translation.x + p.wheel_radius;
     PartPoses {
         modules,
         lengths,

@@ -40,8 +40,14 @@ pub struct RobotParams {
     pub middle_length: Real,
     /// Radius of the module bodies, modelled as capsules (m): 32 mm body diameter.
     pub body_radius: Real,
-    /// Wheel radius (m): 44 mm rubber-tyred wheels, larger than the body so they touch first.
+    /// Rolling radius of a wheel's tyre (m), modelled as a ball about the wheel's centre.
     pub wheel_radius: Real,
+    /// Offset of each wheel's centre from its module's axis towards the wall that wheel clamps
+    /// against (m): PIRATE's wheels sit on the outer corners of the Vs, so they stick out of
+    /// the body only on their clamping side (reach `wheel_offset + wheel_radius` = 25 mm
+    /// against the 16 mm shell). A straight robot therefore tips onto its shell, where the
+    /// wheels do not touch: it cannot drive unclamped.
+    pub wheel_offset: Real,
     /// Mass of each module M1..M6 (kg); the nose carries the camera electronics.
     pub module_mass: [Real; 6],
     /// Mass of one wheel with its hub (kg).
@@ -64,7 +70,7 @@ pub struct RobotParams {
     pub rotation: ActuatorLimits,
     /// Camera tilt joint J6 (in the front V's bending plane): ±90°.
     pub camera: ActuatorLimits,
-    /// Wheel motors: 7 rad/s (0.15 m/s at the tyre) and 0.6 N·m.
+    /// Wheel motors: 10 rad/s (0.14 m/s at the tyre) and 0.6 N·m.
     pub wheel: ActuatorLimits,
 }
 
@@ -75,7 +81,8 @@ impl Default for RobotParams {
             apex_length: 0.10,
             middle_length: 0.06,
             body_radius: 0.016,
-            wheel_radius: 0.022,
+            wheel_radius: 0.014,
+            wheel_offset: 0.011,
             module_mass: [0.35, 0.30, 0.30, 0.30, 0.30, 0.30],
             wheel_mass: 0.025,
             wheel_inertia: 2.0e-4,
@@ -113,7 +120,7 @@ impl Default for RobotParams {
             wheel: ActuatorLimits {
                 min_pos: Real::NEG_INFINITY,
                 max_pos: Real::INFINITY,
-                max_speed: 7.0,
+                max_speed: 10.0,
                 max_torque: 0.6,
                 stiffness: 5.0,
                 damping: 0.2,
@@ -134,15 +141,23 @@ impl RobotParams {
         2.0 * (self.nose_length + self.apex_length + self.middle_length + self.wheel_radius)
     }
 
+    /// Distance from a wheel's contact point to its module's axis (m).
+    pub fn wheel_reach(&self) -> Real {
+        self.wheel_radius + self.wheel_offset
+    }
+
     /// Bending angles (J1 = outer, J2 = inner, rad) that clamp a V in a straight pipe of
     /// inner diameter `diameter`, or `None` if the V cannot span it.
+    ///
+    /// The middle module lies along one wall (its wheel touching it); the apex arm rises at φ
+    /// until the apex wheel touches the opposite wall, and the nose arm falls at ψ until its
+    /// wheel touches the first wall again. Wheel centres sit `wheel_offset` off the axes.
     pub fn clamp_angles(&self, diameter: Real) -> Option<(Real, Real)> {
-        let rise = diameter - 2.0 * self.wheel_radius;
-        if rise <= 0.0 || rise >= self.apex_length || rise >= self.nose_length {
-            return None;
-        }
-        let phi = (rise / self.apex_length).asin();
-        let psi = (rise / self.nose_length).asin();
+        let (e, r) = (self.wheel_offset, self.wheel_radius);
+        // Apex: a·sin φ + e·cos φ = D − 2r − e.
+        let phi = arm_angle(self.apex_length, e, diameter - 2.0 * r - e)?;
+        // Nose: l·sin ψ + e·cos ψ = D − 2r − e·cos φ.
+        let psi = arm_angle(self.nose_length, e, diameter - 2.0 * r - e * phi.cos())?;
         Some((phi + psi, phi))
     }
 
@@ -171,8 +186,13 @@ impl RobotParams {
         {
             return Err("robot.module_mass: every mass must be positive".into());
         }
-        if self.wheel_radius <= self.body_radius {
-            return Err("robot.wheel_radius must exceed robot.body_radius".into());
+        if !(self.wheel_offset.is_finite() && self.wheel_offset >= 0.0) {
+            return Err("robot.wheel_offset must be zero or positive".into());
+        }
+        if self.wheel_reach() <= self.body_radius {
+            return Err(
+                "robot.wheel_radius + robot.wheel_offset must exceed robot.body_radius".into(),
+            );
         }
         for (name, a) in [
             ("bending", self.bending),
@@ -191,6 +211,15 @@ impl RobotParams {
         }
         Ok(())
     }
+}
+
+/// The angle θ in (0, π/2) with `length·sin θ + offset·cos θ = rise`, if there is one.
+fn arm_angle(length: Real, offset: Real, rise: Real) -> Option<Real> {
+    let hyp = length.hypot(offset);
+    if rise <= offset || rise >= hyp {
+        return None;
+    }
+    Some((rise / hyp).asin() - offset.atan2(length))
 }
 
 #[cfg(test)]

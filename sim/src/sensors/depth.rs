@@ -1127,30 +1127,4 @@ mod tests {
             }
         }
     }
-
-    /// Timing (no assertion). Run in release:
-    /// `cargo test --release -p pirate-sim depth_render_timing -- --ignored --nocapture`
-    #[test]
-    #[ignore]
-    fn depth_render_timing() {
-        let net = eval_like();
-        let scene = DepthScene::new(&net);
-        let cam = camera();
-        let poses = poses_along(&net, 500);
-        let mut out = vec![0.0; 32 * 32];
-        let mut checksum = 0.0;
-        let start = std::time::Instant::now();
-        let reps = 10;
-        for _ in 0..reps {
-            for pose in &poses {
-                cam.render(&scene, pose, &mut out);
-                checksum += out[0];
-            }
-        }
-        let us = start.elapsed().as_secs_f64() * 1e6 / (reps * poses.len()) as f64;
-        eprintln!(
-            "depth render 32x32, {} segments: {us:.1} µs per image (checksum {checksum})",
-            net.segments.len()
-        );
-    }
 }

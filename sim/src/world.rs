@@ -3,7 +3,7 @@
 use crate::physics::{PipeDispatcher, PipeWall};
 use crate::pipe::PipeNetwork;
 use crate::robot::build::{PIPE_GROUP, ROBOT_GROUP};
-use crate::robot::{Posture, Robot, RobotParams, NUM_ACTUATORS};
+use crate::robot::{Robot, RobotParams, NUM_ACTUATORS};
 use rapier3d::prelude::*;
 
 /// Physics settings of the world.
@@ -37,9 +37,10 @@ impl Default for PhysicsConfig {
 pub struct StartPose {
     /// Arclength of the robot's front along the centerline (m).
     pub s_front: Real,
-    /// Roll of the robot about the pipe axis (rad); 0 puts the apex wheels "up".
+    /// Roll of the robot about the pipe axis (rad); 0 puts the apex wheels "up". Starts that
+    /// overlap a bend take the bend's plane instead (see [`crate::robot::placement`]).
     pub roll: Real,
-    /// Whether to start with both Vs clamped.
+    /// Whether to start with both Vs clamped (straight pipe only).
     pub clamped: bool,
 }
 
@@ -110,18 +111,14 @@ impl World {
             physics.colliders.insert(collider);
         }
 
-        let posture = if start.clamped {
-            Posture::clamped(&params, network.diameter)
-        } else {
-            Posture::straight()
-        };
-        let parts = crate::robot::build::part_poses(&params, &posture);
-        let s_ref = start.s_front - parts.front_x;
-        let frame = network.frame_at(s_ref);
-        let rot = frame.rotation * Rotation::from_axis_angle(Vector::X, start.roll);
-        let drop = network.radius() - params.wheel_reach();
-        let base = Pose::from_parts(frame.origin - (rot * Vector::Z) * drop, rot);
-        let robot = Robot::spawn(&mut physics, params, &posture, &base);
+        let placed = crate::robot::placement::place(
+            &network,
+            &params,
+            start.s_front,
+            start.roll,
+            start.clamped,
+        );
+        let robot = Robot::spawn(&mut physics, params, &placed.posture, &placed.base);
         Self {
             physics,
             network,

@@ -220,3 +220,28 @@ fn random_action_soak_never_panics_and_stays_finite() {
         }
     }
 }
+
+/// Starts half-way through a bend (`skill-exit-turn`, every direction and both radii over the
+/// seeds) place the robot along the bend: it settles there without leaving the pipe.
+#[test]
+fn a_start_inside_a_bend_settles_without_diverging() {
+    let sc = scenario::find("skill-exit-turn").unwrap();
+    let mut env = Env::new(sc, EnvConfig::default()).unwrap();
+    for seed in 0..12 {
+        let (_, info) = env.reset(seed);
+        assert!(info.end.is_none(), "seed {seed}: {:?}", info.end);
+        for _ in 0..40 {
+            let s = env.step(&[0.0; 12]);
+            assert!(s.info.end.is_none(), "seed {seed}: {:?}", s.info.end);
+        }
+        let w = env.world().unwrap();
+        let limit = w.network.radius();
+        for h in w.robot.bodies() {
+            let lateral = w.network.project(w.pose(h).translation).lateral;
+            assert!(
+                lateral < limit,
+                "seed {seed}: a body at {lateral} m off the axis"
+            );
+        }
+    }
+}

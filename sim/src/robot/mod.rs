@@ -11,6 +11,7 @@ pub mod actuators;
 pub mod build;
 pub mod layout;
 pub mod params;
+pub mod placement;
 
 pub use build::{Posture, RobotHandles};
 pub use layout::{ActuatorKind, ControlMode, ACTUATOR_NAMES, DEFAULT_MODES, NUM_ACTUATORS};

@@ -167,6 +167,11 @@ mod tests {
     }
 
     #[test]
+    fn scenarios_leave_room_for_the_whole_robot() {
+        assert!(RobotParams::default().length() <= crate::scenario::ROBOT_LENGTH_M);
+    }
+
+    #[test]
     fn a_chain_in_straight_pipe_would_be_straight() {
         let net = PipeNetwork::new(0.1, vec![SegmentSpec::Straight { length: 2.0 }]);
         let placed = along_centerline(&net, &RobotParams::default(), 1.5, Vector::Z);

@@ -42,7 +42,7 @@ use rapier3d::math::Real;
 use std::path::Path;
 
 /// Length of the robot (m): the start must leave this much pipe behind the front module.
-pub const ROBOT_LENGTH_M: Real = 0.55;
+pub const ROBOT_LENGTH_M: Real = 0.58;
 
 /// A validated scenario.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,1 +1,15 @@
+//! `pirate-policies`: everything that acts on the robot — the three skills of the paper with
+//! their action masks, the hierarchical executor, scripted experts, baselines, ONNX policies —
+//! and the agent registry that turns a name into a runnable agent.
+//!
+//! Data flows one way: a policy reads the environment's observation (and, for scripted
+//! experts, privileged state of the world) and returns a [`Command`]; it never steps the
+//! environment itself.
 
+pub mod executor;
+pub mod policy;
+pub mod skill;
+
+pub use executor::{Hierarchical, Master, OPTION_STEPS};
+pub use policy::{Command, Context, Policy, PolicyError};
+pub use skill::Skill;

@@ -12,6 +12,7 @@ pub use config::{EnvConfig, RewardWeights};
 pub use layout::{StateSet, KINEMATIC_LEN};
 
 use crate::robot::layout::{NUM_ACTUATORS, NUM_WHEELS};
+use crate::robot::ControlMode;
 use crate::scenario::Scenario;
 use crate::sensors::{noise, readings, DepthCamera, DepthScene};
 use crate::world::{StartPose, World};
@@ -140,6 +141,25 @@ impl Env {
         self.world.as_ref()
     }
 
+    /// Sets the control mode of every actuator, in action order (wheels stay in velocity
+    /// mode); takes effect from the next step. `reset` restores the paper's Table I modes.
+    pub fn set_control_modes(&mut self, modes: &[ControlMode; NUM_ACTUATORS]) {
+        if self.world.is_none() {
+            self.reset(0);
+        }
+        let world = self.world.as_mut().expect("world exists after reset");
+        for (i, m) in modes.iter().enumerate() {
+            world.robot.set_mode(i, *m);
+        }
+    }
+
+    /// The control mode of every actuator, in action order.
+    pub fn control_modes(&self) -> [ControlMode; NUM_ACTUATORS] {
+        self.world
+            .as_ref()
+            .map_or(crate::robot::DEFAULT_MODES, |w| w.robot.modes)
+    }
+
     /// The last depth image (filled on every visual observation).
     pub fn depth_image(&self) -> &[Real] {
         &self.depth
@@ -252,7 +272,8 @@ impl Env {
         axis.dot(t)
     }
 
-    fn info(&self) -> Info {
+    /// The episode's info as of the last step (after `reset`).
+    pub fn info(&self) -> Info {
         self.info_with(readings::wheel_normal_forces(self.world_ref()))
     }
 

@@ -8,6 +8,7 @@
 
 pub mod executor;
 pub mod policy;
+pub mod scripted;
 pub mod skill;
 
 pub use executor::{Hierarchical, Master, OPTION_STEPS};

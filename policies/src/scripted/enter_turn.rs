@@ -1,0 +1,159 @@
+//! Scripted Enter Turn: align the front V with the bend, clamp it, open the rear, pull.
+//!
+//! Phases, for the bend the front is heading into:
+//! 1. *open front* — the rear V holds (position mode past its clamp angles), J1 opens in
+//!    velocity mode, J2 goes straight;
+//! 2. *rotate* — J3 turns the front half until its apex points to the bend's outside;
+//! 3. *clamp front* — J1 closes, J2 at the clamp angle;
+//! 4. *open rear* — J4 and J5 go straight;
+//! 5. *align rear* — J3 back to zero turns the rear half into the bend's plane too (the
+//!    middle modules cannot enter a bend whose plane the rear V cannot bend in);
+//! 6. *drive* — w1..w3 forward, the clamped front V pulls the robot into the bend.
+//!
+//! An aligned robot skips phases 1 and 2. Re-activated for the same bend, it goes on where
+//! it stopped.
+
+use super::sensing::{sense, Sensed};
+use super::{open_speed, world, Joints, CLAMP_SPEED, TAIL_CLEAR_M};
+use crate::policy::{Command, Context, Policy, PolicyError};
+use crate::skill::Skill;
+use rapier3d::math::Real;
+
+/// Roll error above which the front half is turned before the bend (rad, ~4°).
+const ALIGN_ABOVE: Real = 0.07;
+/// Roll error at which the turn of the front half counts as done (rad, ~2°).
+const ALIGNED_BELOW: Real = 0.035;
+/// Joint angle below which a joint counts as straight (rad).
+const STRAIGHT: Real = 0.08;
+/// Steps after which a phase moves on even if its condition has not been seen.
+const PHASE_TIMEOUT: u32 = 40;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    OpenFront,
+    Rotate,
+    ClampFront,
+    OpenRear,
+    AlignRear,
+    Drive,
+}
+
+/// The scripted Enter Turn skill.
+#[derive(Clone, Debug, Default)]
+pub struct EnterTurn {
+    state: Option<State>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct State {
+    bend: usize,
+    phase: Phase,
+    steps: u32,
+    hold_j3: Real,
+    target_j3: Real,
+}
+
+impl EnterTurn {
+    fn state_for(&mut self, s: &Sensed) -> State {
+        let bend = s
+            .bend_ahead_of_tail(TAIL_CLEAR_M)
+            .map_or(usize::MAX, |b| b.index);
+        match self.state {
+            Some(st) if st.bend == bend => st,
+            _ => {
+                let misaligned = s.front_roll_error.is_some_and(|e| e.abs() > ALIGN_ABOVE);
+                State {
+                    bend,
+                    phase: if misaligned {
+                        Phase::OpenFront
+                    } else {
+                        Phase::ClampFront
+                    },
+                    steps: 0,
+                    hold_j3: s.joints[2],
+                    target_j3: s.joints[2],
+                }
+            }
+        }
+    }
+}
+
+fn next_phase(st: &State, s: &Sensed) -> Option<Phase> {
+    let q = &s.joints;
+    let timed_out = st.steps >= PHASE_TIMEOUT;
+    match st.phase {
+        Phase::OpenFront if (q[0].abs() < STRAIGHT && q[1].abs() < STRAIGHT) || timed_out => {
+            Some(Phase::Rotate)
+        }
+        Phase::Rotate if (q[2] - st.target_j3).abs() < ALIGNED_BELOW || timed_out => {
+            Some(Phase::ClampFront)
+        }
+        Phase::ClampFront if (s.clamped[0] && st.steps >= 6) || timed_out => Some(Phase::OpenRear),
+        Phase::OpenRear if (q[3].abs() < STRAIGHT && q[4].abs() < STRAIGHT) || timed_out => {
+            Some(Phase::AlignRear)
+        }
+        Phase::AlignRear if q[2].abs() < ALIGNED_BELOW || timed_out => Some(Phase::Drive),
+        _ => None,
+    }
+}
+
+impl Policy for EnterTurn {
+    fn reset(&mut self, _seed: u64) {
+        self.state = None;
+    }
+
+    fn act(&mut self, ctx: &Context) -> Result<Command, PolicyError> {
+        let w = world(ctx)?;
+        let s = sense(w);
+        let mut st = self.state_for(&s);
+        if let Some(p) = next_phase(&st, &s) {
+            st.phase = p;
+            st.steps = 0;
+            st.hold_j3 = s.joints[2];
+            if p == Phase::Rotate {
+                st.target_j3 = s.joints[2] - s.front_roll_error.unwrap_or(0.0);
+            }
+        }
+        st.steps += 1;
+        let j = Joints::new(w);
+        let (outer_hold, inner_hold) = j.hold();
+        let q = &s.joints;
+        let mut a = [0.0; 12];
+        let front_open = matches!(st.phase, Phase::OpenFront | Phase::Rotate);
+        if front_open {
+            a[6] = open_speed(q[0]);
+            a[7] = j.bend(0.0);
+        } else {
+            a[6] = CLAMP_SPEED;
+            a[7] = j.bend(j.inner());
+        }
+        a[8] = match st.phase {
+            Phase::Rotate => j.rotation(st.target_j3),
+            Phase::AlignRear | Phase::Drive => j.rotation(0.0),
+            _ => j.rotation(st.hold_j3),
+        };
+        if matches!(st.phase, Phase::OpenRear | Phase::AlignRear | Phase::Drive) {
+            a[9] = j.bend(0.0);
+            a[10] = j.bend(0.0);
+        } else {
+            a[9] = j.bend(inner_hold);
+            a[10] = j.bend(outer_hold);
+        }
+        a[11] = j.camera(0.0);
+        if st.phase == Phase::Drive {
+            a[..3].fill(1.0);
+        }
+        self.state = Some(st);
+        Ok(Command {
+            action: a,
+            modes: Skill::EnterTurn.modes(),
+            skill: Some(Skill::EnterTurn),
+        })
+    }
+
+    fn done(&self, ctx: &Context) -> bool {
+        ctx.env
+            .world()
+            .is_some_and(|w| super::rule(&sense(w)) != Skill::EnterTurn)
+    }
+}

@@ -1,0 +1,140 @@
+//! Scripted Exit Turn: line the rear V up with the front, clamp it, open the front, push.
+//!
+//! Phases, for the bend the front V has just cleared:
+//! 1. *open rear* — the front V holds (position mode past its clamp angles), J5 opens in
+//!    velocity mode, J4 goes straight;
+//! 2. *align rear* — J3 goes back to zero, so the rear V's plane is the front's (the bend's);
+//! 3. *clamp rear* — J5 closes, J4 at [`super::EXIT_J4`];
+//! 4. *open front* — J1 and J2 go straight;
+//! 5. *drive* — w4..w6 forward, the clamped rear V pushes itself through the bend.
+//!
+//! A rear V already in line skips phases 1 and 2. Re-activated for the same bend, it goes on
+//! where it stopped.
+
+use super::sensing::{sense, Sensed};
+use super::{open_speed, world, Joints, CLAMP_SPEED, EXIT_J4, TAIL_CLEAR_M};
+use crate::policy::{Command, Context, Policy, PolicyError};
+use crate::skill::Skill;
+use rapier3d::math::Real;
+
+/// J3 angle above which the rear is turned into line first (rad, ~4°).
+const ALIGN_ABOVE: Real = 0.07;
+/// J3 angle at which the rear counts as in line (rad, ~2°).
+const ALIGNED_BELOW: Real = 0.035;
+/// Joint angle below which a joint counts as straight (rad).
+const STRAIGHT: Real = 0.08;
+/// Steps after which a phase moves on even if its condition has not been seen.
+const PHASE_TIMEOUT: u32 = 40;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    OpenRear,
+    AlignRear,
+    ClampRear,
+    OpenFront,
+    Drive,
+}
+
+/// The scripted Exit Turn skill.
+#[derive(Clone, Debug, Default)]
+pub struct ExitTurn {
+    state: Option<State>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct State {
+    bend: usize,
+    phase: Phase,
+    steps: u32,
+}
+
+impl ExitTurn {
+    fn state_for(&mut self, s: &Sensed) -> State {
+        let bend = s
+            .bend_ahead_of_tail(TAIL_CLEAR_M)
+            .map_or(usize::MAX, |b| b.index);
+        match self.state {
+            Some(st) if st.bend == bend => st,
+            _ => State {
+                bend,
+                phase: if s.joints[2].abs() > ALIGN_ABOVE {
+                    Phase::OpenRear
+                } else {
+                    Phase::ClampRear
+                },
+                steps: 0,
+            },
+        }
+    }
+}
+
+fn next_phase(st: &State, s: &Sensed) -> Option<Phase> {
+    let q = &s.joints;
+    let timed_out = st.steps >= PHASE_TIMEOUT;
+    match st.phase {
+        Phase::OpenRear if (q[3].abs() < STRAIGHT && q[4].abs() < STRAIGHT) || timed_out => {
+            Some(Phase::AlignRear)
+        }
+        Phase::AlignRear if q[2].abs() < ALIGNED_BELOW || timed_out => Some(Phase::ClampRear),
+        Phase::ClampRear if (s.clamped[1] && st.steps >= 6) || timed_out => Some(Phase::OpenFront),
+        Phase::OpenFront if (q[0].abs() < STRAIGHT && q[1].abs() < STRAIGHT) || timed_out => {
+            Some(Phase::Drive)
+        }
+        _ => None,
+    }
+}
+
+impl Policy for ExitTurn {
+    fn reset(&mut self, _seed: u64) {
+        self.state = None;
+    }
+
+    fn act(&mut self, ctx: &Context) -> Result<Command, PolicyError> {
+        let w = world(ctx)?;
+        let s = sense(w);
+        let mut st = self.state_for(&s);
+        if let Some(p) = next_phase(&st, &s) {
+            st.phase = p;
+            st.steps = 0;
+        }
+        st.steps += 1;
+        let j = Joints::new(w);
+        let (outer_hold, inner_hold) = j.hold();
+        let q = &s.joints;
+        let mut a = [0.0; 12];
+        if matches!(st.phase, Phase::OpenFront | Phase::Drive) {
+            a[6] = j.bend(0.0);
+            a[7] = j.bend(0.0);
+        } else {
+            a[6] = j.bend(outer_hold);
+            a[7] = j.bend(inner_hold);
+        }
+        a[8] = match st.phase {
+            Phase::OpenRear => j.rotation(q[2]),
+            _ => j.rotation(0.0),
+        };
+        if matches!(st.phase, Phase::OpenRear | Phase::AlignRear) {
+            a[9] = j.bend(0.0);
+            a[10] = open_speed(q[4]);
+        } else {
+            a[9] = j.bend(EXIT_J4);
+            a[10] = CLAMP_SPEED;
+        }
+        a[11] = j.camera(0.0);
+        if st.phase == Phase::Drive {
+            a[3..6].fill(1.0);
+        }
+        self.state = Some(st);
+        Ok(Command {
+            action: a,
+            modes: Skill::ExitTurn.modes(),
+            skill: Some(Skill::ExitTurn),
+        })
+    }
+
+    fn done(&self, ctx: &Context) -> bool {
+        ctx.env
+            .world()
+            .is_some_and(|w| super::rule(&sense(w)) != Skill::ExitTurn)
+    }
+}

@@ -1,0 +1,123 @@
+//! Scripted experts: a deterministic controller for each skill and a rule-based master,
+//! together the agent `scripted`.
+//!
+//! They read privileged state (see [`sensing`]): body poses, joint angles, wheel contact
+//! forces and the network's bends. The turn is the one the paper describes: Enter Turn
+//! aligns the front V's bending plane with the bend (apex wheels on the outside), clamps the
+//! front V and pulls the opened rear half into the bend with w1..w3; Exit Turn lines the rear
+//! V up with the front (J3 back to zero), clamps it and pushes it through with w4..w6, the
+//! front V opened; Clamp Drive clamps both Vs and drives.
+
+pub mod clamp_drive;
+pub mod enter_turn;
+pub mod exit_turn;
+pub mod master;
+pub mod sensing;
+
+pub use clamp_drive::ClampDrive;
+pub use enter_turn::EnterTurn;
+pub use exit_turn::ExitTurn;
+pub use master::ScriptedMaster;
+
+use crate::executor::Hierarchical;
+use crate::policy::{Context, PolicyError};
+use crate::skill::Skill;
+use pirate_sim::robot::actuators::position_action;
+use pirate_sim::robot::RobotParams;
+use pirate_sim::world::World;
+use rapier3d::math::Real;
+use sensing::Sensed;
+
+/// Speed (action units) at which a V closes to clamp; stalled on the wall it pushes.
+pub const CLAMP_SPEED: Real = 0.3;
+/// How far past its clamp angles a V is held in position mode, so it presses (rad).
+pub const HOLD_MARGIN: Real = 0.08;
+/// Enter Turn starts when the nose wheel is this close to the bend (m).
+pub const ENTER_BEFORE_M: Real = 0.05;
+/// Exit Turn starts when M3 is this far past the bend's end (m).
+pub const FRONT_CLEAR_M: Real = 0.05;
+/// The turn is over when the tail wheel is this far past the bend's end (m).
+pub const TAIL_CLEAR_M: Real = 0.08;
+/// J4 while the rear V clamps and drives through a bend (rad): wider than the straight-pipe
+/// clamp angle so the tail wheel reaches the inner wall of a sharp bend.
+pub const EXIT_J4: Real = 0.785;
+
+/// The skill the rules call for: Clamp Drive on straight pipe, Enter Turn from just before
+/// a bend until the front V is through, Exit Turn until the tail is through.
+pub fn rule(s: &Sensed) -> Skill {
+    let Some(b) = s.bend_ahead_of_tail(TAIL_CLEAR_M) else {
+        return Skill::ClampDrive;
+    };
+    if s.module_s[2] > b.s_end + FRONT_CLEAR_M {
+        Skill::ExitTurn
+    } else if s.nose_s >= b.s_start - ENTER_BEFORE_M {
+        Skill::EnterTurn
+    } else {
+        Skill::ClampDrive
+    }
+}
+
+/// The agent `scripted`: the rule-based master over the three scripted skills.
+pub fn agent() -> Hierarchical {
+    Hierarchical::new(
+        Box::new(ScriptedMaster),
+        [
+            Box::new(ClampDrive::default()),
+            Box::new(EnterTurn::default()),
+            Box::new(ExitTurn::default()),
+        ],
+    )
+}
+
+/// The world behind a context, or an error if the episode has not started.
+fn world<'a>(ctx: &Context<'a>) -> Result<&'a World, PolicyError> {
+    ctx.env
+        .world()
+        .ok_or_else(|| PolicyError::Other("scripted expert: no episode running".into()))
+}
+
+/// Position-mode action values for the robot's joints.
+struct Joints<'a> {
+    p: &'a RobotParams,
+    diameter: Real,
+}
+
+impl<'a> Joints<'a> {
+    fn new(world: &'a World) -> Self {
+        Self {
+            p: &world.robot.params,
+            diameter: world.network.diameter,
+        }
+    }
+
+    /// Action for a bending joint at `q` rad.
+    fn bend(&self, q: Real) -> Real {
+        position_action(&self.p.bending, q)
+    }
+
+    /// Action for J3 at `q` rad.
+    fn rotation(&self, q: Real) -> Real {
+        position_action(&self.p.rotation, q)
+    }
+
+    /// Action for the camera joint at `q` rad.
+    fn camera(&self, q: Real) -> Real {
+        position_action(&self.p.camera, q)
+    }
+
+    /// Straight-pipe clamp angles (outer, inner) plus the hold margin.
+    fn hold(&self) -> (Real, Real) {
+        let (outer, inner) = self.p.clamp_angles(self.diameter).unwrap_or((0.9, 0.5));
+        (outer + HOLD_MARGIN, inner + HOLD_MARGIN)
+    }
+
+    /// The inner clamp angle in straight pipe.
+    fn inner(&self) -> Real {
+        self.p.clamp_angles(self.diameter).map_or(0.5, |a| a.1)
+    }
+}
+
+/// Velocity-mode action that drives a joint at `q` back to zero.
+fn open_speed(q: Real) -> Real {
+    (-2.0 * q).clamp(-1.0, 1.0)
+}

@@ -1,0 +1,106 @@
+//! What the scripted experts read: privileged state of the world, in pipe coordinates.
+//!
+//! They read the robot's body poses and joint angles, the wheel contact forces, and the pipe
+//! network's geometry (where the next bend starts and ends and which way it turns). A learned
+//! policy sees none of this directly; it gets the observation vector only.
+
+use pirate_sim::pipe::{PipeNetwork, SegmentShape};
+use pirate_sim::sensors::readings;
+use pirate_sim::world::World;
+use rapier3d::math::{Real, Vector};
+
+/// A bend of the network, as the experts plan around it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bend {
+    /// Index among the network's bends (0 = first).
+    pub index: usize,
+    /// Arclength where it starts (m).
+    pub s_start: Real,
+    /// Arclength where it ends (m).
+    pub s_end: Real,
+    /// Unit vector from the centerline at the bend's entry towards its centre of curvature.
+    pub inward: Vector,
+}
+
+/// The bends of `network` in travel order.
+pub fn bends(network: &PipeNetwork) -> Vec<Bend> {
+    network
+        .segments
+        .iter()
+        .filter(|seg| matches!(seg.shape, SegmentShape::Bend { .. }))
+        .enumerate()
+        .map(|(index, seg)| Bend {
+            index,
+            s_start: seg.s_start,
+            s_end: seg.s_end(),
+            inward: seg.pose.rotation * Vector::Z,
+        })
+        .collect()
+}
+
+/// The robot's state in pipe coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sensed {
+    /// Centerline arclength of each module M1..M6 (m).
+    pub module_s: [Real; 6],
+    /// Arclength of the nose wheel w1 (m).
+    pub nose_s: Real,
+    /// Arclength of the tail wheel w6 (m).
+    pub tail_s: Real,
+    /// Joint angles J1..J6 (rad).
+    pub joints: [Real; 6],
+    /// Whether the front and the rear V press all their wheels on the wall.
+    pub clamped: [bool; 2],
+    /// The bends of the network.
+    pub bends: Vec<Bend>,
+    /// Roll of the front half's bending plane away from `bend`'s plane with the apex
+    /// outward (rad, signed about the pipe axis), for the bend the front is heading into.
+    pub front_roll_error: Option<Real>,
+}
+
+/// Reads the world.
+pub fn sense(world: &World) -> Sensed {
+    let net = &world.network;
+    let handles = &world.robot.handles;
+    let s_of = |h| net.project(world.pose(h).translation).s;
+    let module_s = std::array::from_fn(|i| s_of(handles.modules[i]));
+    let nose_s = s_of(handles.wheels[0]);
+    let tail_s = s_of(handles.wheels[5]);
+    let joints = readings::joint_positions(world);
+    let clamped = readings::clamp_state(&readings::wheel_normal_forces(world));
+    let bends = bends(net);
+    let front_roll_error = bends
+        .iter()
+        .find(|b| b.s_end > module_s[2])
+        .map(|b| roll_error(world, b));
+    Sensed {
+        module_s,
+        nose_s,
+        tail_s,
+        joints,
+        clamped,
+        bends,
+        front_roll_error,
+    }
+}
+
+/// Signed angle (about M3's long axis) that turns the front half's apex direction (M3's z)
+/// onto the outward direction of `bend`: the alignment the turn needs.
+pub fn roll_error(world: &World, bend: &Bend) -> Real {
+    let m3 = world.pose(world.robot.handles.modules[2]);
+    let t = m3.rotation * Vector::X;
+    let z = m3.rotation * Vector::Z;
+    let outward = -bend.inward;
+    let target = (outward - t * outward.dot(t)).normalize_or(z);
+    z.cross(target).dot(t).atan2(z.dot(target))
+}
+
+impl Sensed {
+    /// The first bend the tail has not yet cleared by `margin` metres.
+    pub fn bend_ahead_of_tail(&self, margin: Real) -> Option<Bend> {
+        self.bends
+            .iter()
+            .find(|b| b.s_end + margin > self.tail_s)
+            .copied()
+    }
+}

@@ -6,8 +6,10 @@
 //! experts, privileged state of the world) and returns a [`Command`]; it never steps the
 //! environment itself.
 
+pub mod baselines;
 pub mod executor;
 pub mod policy;
+pub mod registry;
 pub mod skill;
 
 pub use executor::{Hierarchical, Master, OPTION_STEPS};

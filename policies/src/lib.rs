@@ -7,9 +7,11 @@
 //! environment itself.
 
 pub mod baselines;
+pub mod eval;
 pub mod executor;
 pub mod policy;
 pub mod registry;
+pub mod regression;
 pub mod skill;
 
 pub use executor::{Hierarchical, Master, OPTION_STEPS};

@@ -1,6 +1,7 @@
 //! The command-line interface: one subcommand per module.
 
 pub mod bench;
+pub mod eval;
 pub mod scenario;
 
 use clap::{Parser, Subcommand};
@@ -22,6 +23,8 @@ pub enum Command {
     Scenario(scenario::ScenarioCommand),
     /// Measure single-thread physics, environment and depth-camera throughput.
     Bench(bench::BenchArgs),
+    /// Run an agent on a scenario for seeded episodes; report distance and success rate.
+    Eval(eval::EvalArgs),
 }
 
 /// Runs one parsed command line.
@@ -29,5 +32,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Scenario(cmd) => scenario::run(cmd),
         Command::Bench(args) => bench::run(args),
+        Command::Eval(args) => eval::run(args),
     }
 }

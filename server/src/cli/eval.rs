@@ -1,0 +1,209 @@
+//! `pirate eval`: run an agent on a scenario for several seeded episodes and report distance
+//! travelled and success rate, as a table or one JSON object.
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use pirate_policies::eval::{evaluate, EvalReport};
+use pirate_policies::registry;
+use pirate_sim::scenario;
+use serde_json::{json, Value};
+use std::io::IsTerminal;
+use std::time::Instant;
+
+/// Arguments of `pirate eval`.
+#[derive(clap::Args, Debug)]
+pub struct EvalArgs {
+    /// A bundled scenario's name, or a path to a `.toml` file.
+    #[arg(long)]
+    pub scenario: String,
+    /// The agent's registry name (e.g. `naive-drive`, `random`).
+    #[arg(long)]
+    pub agent: String,
+    /// Number of episodes (at least one).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub episodes: u32,
+    /// Seed of the first episode; the others follow as S+1, S+2, …
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads (default: the available cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// Speed and timing of a finished evaluation.
+struct Timing {
+    threads: usize,
+    wall_s: f64,
+    real_time_factor_per_core: f64,
+}
+
+/// Runs `pirate eval`.
+pub fn run(args: EvalArgs) -> anyhow::Result<()> {
+    let sc = scenario::find(&args.scenario)
+        .with_context(|| format!("cannot evaluate on scenario `{}`", args.scenario))?;
+    registry::agent(&args.agent).with_context(|| format!("cannot evaluate `{}`", args.agent))?;
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, args.episodes.max(1) as usize);
+    let bar = progress_bar(args.episodes);
+    let start = Instant::now();
+    let report = evaluate(&sc, &args.agent, args.episodes, args.seed, threads, |_| {
+        bar.inc(1)
+    })?;
+    bar.finish_and_clear();
+    let wall_s = start.elapsed().as_secs_f64();
+    let timing = Timing {
+        threads,
+        wall_s,
+        real_time_factor_per_core: report.total_sim_s() / wall_s.max(1e-9) / threads as f64,
+    };
+    if args.json {
+        println!("{}", report_json(&report, &timing));
+    } else {
+        print!("{}", report_table(&report, &timing));
+    }
+    Ok(())
+}
+
+/// A progress bar on stderr when it is a terminal, hidden otherwise.
+fn progress_bar(episodes: u32) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(u64::from(episodes));
+    let style = ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} episodes")
+        .expect("valid progress template")
+        .progress_chars("=> ");
+    bar.set_style(style);
+    bar
+}
+
+/// An `f32` as an `f64` rounded to millimetres (or milliseconds).
+fn r3(x: f32) -> f64 {
+    (f64::from(x) * 1e3).round() / 1e3
+}
+
+/// The `--json` document: the report with rounded figures, plus timing.
+fn report_json(report: &EvalReport, timing: &Timing) -> Value {
+    let episodes: Vec<Value> = report
+        .episodes
+        .iter()
+        .map(|e| {
+            json!({
+                "seed": e.seed,
+                "distance_m": r3(e.distance_m),
+                "success": e.success,
+                "steps": e.steps,
+                "sim_s": r3(e.sim_s),
+                "reason": e.reason,
+            })
+        })
+        .collect();
+    json!({
+        "agent": report.agent,
+        "scenario": report.scenario,
+        "episodes": episodes,
+        "mean_distance_m": r3(report.mean_distance_m),
+        "success_rate": r3(report.success_rate),
+        "threads": timing.threads,
+        "wall_s": (timing.wall_s * 1e3).round() / 1e3,
+        "real_time_factor": (timing.real_time_factor_per_core * 10.0).round() / 10.0,
+    })
+}
+
+/// The readable report: one row per episode, then the aggregates.
+fn report_table(report: &EvalReport, timing: &Timing) -> String {
+    let mut out = format!("{} on {}\n\n", report.agent, report.scenario);
+    out.push_str(&format!(
+        "{:>6}  {:>12}  {:>7}  {:>6}  {:>8}  {}\n",
+        "SEED", "DISTANCE [m]", "SUCCESS", "STEPS", "SIM [s]", "REASON"
+    ));
+    for e in &report.episodes {
+        out.push_str(&format!(
+            "{:>6}  {:>12.3}  {:>7}  {:>6}  {:>8.2}  {}\n",
+            e.seed,
+            e.distance_m,
+            if e.success { "yes" } else { "no" },
+            e.steps,
+            e.sim_s,
+            e.reason
+        ));
+    }
+    out.push_str(&format!(
+        "\nmean distance  {:.3} m\nsuccess rate   {:.1} % ({} of {})\n",
+        report.mean_distance_m,
+        report.success_rate * 100.0,
+        report.episodes.iter().filter(|e| e.success).count(),
+        report.episodes.len()
+    ));
+    out.push_str(&format!(
+        "wall time      {:.2} s on {} thread(s), {:.1}x real time per core\n",
+        timing.wall_s, timing.threads, timing.real_time_factor_per_core
+    ));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pirate_policies::eval::EpisodeResult;
+
+    fn fake() -> (EvalReport, Timing) {
+        let episodes = vec![
+            EpisodeResult {
+                seed: 3,
+                distance_m: 1.234_567,
+                success: true,
+                steps: 200,
+                sim_s: 10.0,
+                reason: "success".into(),
+            },
+            EpisodeResult {
+                seed: 4,
+                distance_m: 0.5,
+                success: false,
+                steps: 400,
+                sim_s: 20.0,
+                reason: "step_limit".into(),
+            },
+        ];
+        let timing = Timing {
+            threads: 2,
+            wall_s: 1.5,
+            real_time_factor_per_core: 10.0,
+        };
+        (EvalReport::new("naive-drive", "pipe", episodes), timing)
+    }
+
+    #[test]
+    fn json_has_every_field() {
+        let (report, timing) = fake();
+        let j = report_json(&report, &timing);
+        assert_eq!(j["agent"], "naive-drive");
+        assert_eq!(j["scenario"], "pipe");
+        assert_eq!(j["episodes"][0]["distance_m"], 1.235);
+        assert_eq!(j["episodes"][1]["reason"], "step_limit");
+        for key in ["seed", "distance_m", "success", "steps", "sim_s", "reason"] {
+            assert!(j["episodes"][0].get(key).is_some(), "episode lacks {key}");
+        }
+        assert_eq!(j["success_rate"], 0.5);
+        assert_eq!(j["mean_distance_m"], 0.867);
+        assert_eq!(j["real_time_factor"], 10.0);
+        assert_eq!(j["wall_s"], 1.5);
+    }
+
+    #[test]
+    fn table_has_a_row_per_episode_and_the_aggregates() {
+        let (report, timing) = fake();
+        let text = report_table(&report, &timing);
+        assert!(
+            text.contains("1.235") && text.contains("step_limit"),
+            "{text}"
+        );
+        assert!(text.contains("success rate   50.0 % (1 of 2)"), "{text}");
+    }
+}

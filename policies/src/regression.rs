@@ -84,7 +84,7 @@ pub fn check_expectation(scenario: &Scenario, exp: &Expectation, threads: usize)
     match evaluate(scenario, &exp.agent, episodes, 0, threads, |_| {}) {
         Ok(report) => check(exp, &report),
         Err(e) => vec![format!(
-            "{} / {} / evaluation: got error `{e}`, want a report",
+            "{} / {} / evaluation: got error \"{e}\", want a report",
             scenario.name, exp.agent
         )],
     }

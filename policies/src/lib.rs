@@ -6,8 +6,12 @@
 //! experts, privileged state of the world) and returns a [`Command`]; it never steps the
 //! environment itself.
 
+pub mod baselines;
+pub mod eval;
 pub mod executor;
 pub mod policy;
+pub mod registry;
+pub mod regression;
 pub mod scripted;
 pub mod skill;
 

@@ -7,6 +7,7 @@
 //! environment itself.
 
 pub mod executor;
+pub mod onnx;
 pub mod policy;
 pub mod skill;
 

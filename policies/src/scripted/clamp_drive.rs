@@ -1,6 +1,5 @@
 //! Scripted Clamp Drive: close both Vs (stalled on the wall they press) and drive forward.
 
-use super::sensing::sense;
 use super::{world, Joints, CLAMP_SPEED};
 use crate::policy::{Command, Context, Policy, PolicyError};
 use crate::skill::Skill;
@@ -42,8 +41,6 @@ impl Policy for ClampDrive {
     }
 
     fn done(&self, ctx: &Context) -> bool {
-        ctx.env
-            .world()
-            .is_some_and(|w| super::rule(&sense(w)) != Skill::ClampDrive)
+        super::rule_moves_on(ctx, Skill::ClampDrive)
     }
 }

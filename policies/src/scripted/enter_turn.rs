@@ -14,19 +14,12 @@
 //! it stopped.
 
 use super::sensing::{sense, Sensed};
-use super::{open_speed, world, Joints, CLAMP_SPEED, TAIL_CLEAR_M};
+use super::{
+    open_speed, world, Joints, ALIGNED_BELOW, ALIGN_ABOVE, CLAMP_SPEED, PHASE_TIMEOUT, STRAIGHT,
+};
 use crate::policy::{Command, Context, Policy, PolicyError};
 use crate::skill::Skill;
 use rapier3d::math::Real;
-
-/// Roll error above which the front half is turned before the bend (rad, ~4°).
-const ALIGN_ABOVE: Real = 0.07;
-/// Roll error at which the turn of the front half counts as done (rad, ~2°).
-const ALIGNED_BELOW: Real = 0.035;
-/// Joint angle below which a joint counts as straight (rad).
-const STRAIGHT: Real = 0.08;
-/// Steps after which a phase moves on even if its condition has not been seen.
-const PHASE_TIMEOUT: u32 = 40;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Phase {
@@ -55,9 +48,7 @@ struct State {
 
 impl EnterTurn {
     fn state_for(&mut self, s: &Sensed) -> State {
-        let bend = s
-            .bend_ahead_of_tail(TAIL_CLEAR_M)
-            .map_or(usize::MAX, |b| b.index);
+        let bend = super::turn_bend(s);
         match self.state {
             Some(st) if st.bend == bend => st,
             _ => {
@@ -152,8 +143,6 @@ impl Policy for EnterTurn {
     }
 
     fn done(&self, ctx: &Context) -> bool {
-        ctx.env
-            .world()
-            .is_some_and(|w| super::rule(&sense(w)) != Skill::EnterTurn)
+        super::rule_moves_on(ctx, Skill::EnterTurn)
     }
 }

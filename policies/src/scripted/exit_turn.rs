@@ -12,19 +12,12 @@
 //! where it stopped.
 
 use super::sensing::{sense, Sensed};
-use super::{open_speed, world, Joints, CLAMP_SPEED, EXIT_J4, TAIL_CLEAR_M};
+use super::{
+    open_speed, world, Joints, ALIGNED_BELOW, ALIGN_ABOVE, CLAMP_SPEED, EXIT_J4, PHASE_TIMEOUT,
+    STRAIGHT,
+};
 use crate::policy::{Command, Context, Policy, PolicyError};
 use crate::skill::Skill;
-use rapier3d::math::Real;
-
-/// J3 angle above which the rear is turned into line first (rad, ~4°).
-const ALIGN_ABOVE: Real = 0.07;
-/// J3 angle at which the rear counts as in line (rad, ~2°).
-const ALIGNED_BELOW: Real = 0.035;
-/// Joint angle below which a joint counts as straight (rad).
-const STRAIGHT: Real = 0.08;
-/// Steps after which a phase moves on even if its condition has not been seen.
-const PHASE_TIMEOUT: u32 = 40;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Phase {
@@ -50,9 +43,7 @@ struct State {
 
 impl ExitTurn {
     fn state_for(&mut self, s: &Sensed) -> State {
-        let bend = s
-            .bend_ahead_of_tail(TAIL_CLEAR_M)
-            .map_or(usize::MAX, |b| b.index);
+        let bend = super::turn_bend(s);
         match self.state {
             Some(st) if st.bend == bend => st,
             _ => State {
@@ -133,8 +124,6 @@ impl Policy for ExitTurn {
     }
 
     fn done(&self, ctx: &Context) -> bool {
-        ctx.env
-            .world()
-            .is_some_and(|w| super::rule(&sense(w)) != Skill::ExitTurn)
+        super::rule_moves_on(ctx, Skill::ExitTurn)
     }
 }

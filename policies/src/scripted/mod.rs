@@ -42,6 +42,15 @@ pub const TAIL_CLEAR_M: Real = 0.08;
 /// clamp angle so the tail wheel reaches the inner wall of a sharp bend.
 pub const EXIT_J4: Real = 0.785;
 
+/// Roll or J3 error above which a half is turned into line first (rad, ~4°).
+const ALIGN_ABOVE: Real = 0.07;
+/// Roll or J3 error at which a half counts as in line (rad, ~2°).
+const ALIGNED_BELOW: Real = 0.035;
+/// Joint angle below which a joint counts as straight (rad).
+const STRAIGHT: Real = 0.08;
+/// Steps after which a turn phase moves on even if its condition has not been seen.
+const PHASE_TIMEOUT: u32 = 40;
+
 /// The skill the rules call for: Clamp Drive on straight pipe, Enter Turn from just before
 /// a bend until the front V is through, Exit Turn until the tail is through.
 pub fn rule(s: &Sensed) -> Skill {
@@ -55,6 +64,20 @@ pub fn rule(s: &Sensed) -> Skill {
     } else {
         Skill::ClampDrive
     }
+}
+
+/// Index of the bend a turn is working on (the first one the tail has not cleared), so a
+/// re-activated turn skill can tell whether it is still on the same bend.
+fn turn_bend(s: &Sensed) -> usize {
+    s.bend_ahead_of_tail(TAIL_CLEAR_M)
+        .map_or(usize::MAX, |b| b.index)
+}
+
+/// A scripted skill's end condition: the rules call for another skill than `skill`.
+fn rule_moves_on(ctx: &Context, skill: Skill) -> bool {
+    ctx.env
+        .world()
+        .is_some_and(|w| rule(&sensing::sense(w)) != skill)
 }
 
 /// The agent `scripted`: the rule-based master over the three scripted skills.

@@ -12,8 +12,14 @@ use rapier3d::prelude::*;
 pub struct PhysicsConfig {
     /// Physics time step (s).
     pub dt: Real,
-    /// Solver iterations per step.
+    /// Solver iterations (rapier's TGS substeps) per step.
     pub solver_iterations: usize,
+    /// Projected Gauss–Seidel iterations inside each solver iteration. The robot is a chain
+    /// of 13 bodies squeezed between opposite walls: with one PGS pass per substep the wall
+    /// forces of a clamped V converge to about a third of their value (the converged figure
+    /// is what a 0.5 ms step gives), so Vs fold, slip in vertical pipe and drift. Four substeps
+    /// of twelve passes converge for about the cost of the old eight substeps of one.
+    pub pgs_iterations: usize,
     /// Gravity magnitude (m/s²), pointing along world −z.
     pub gravity: Real,
     /// Natural frequency of the wall contacts (Hz): rapier's contact springs scale with the
@@ -25,7 +31,8 @@ impl Default for PhysicsConfig {
     fn default() -> Self {
         Self {
             dt: 1.0 / 200.0,
-            solver_iterations: 8,
+            solver_iterations: 4,
+            pgs_iterations: 12,
             gravity: 9.81,
             contact_frequency: 300.0,
         }
@@ -89,6 +96,7 @@ impl World {
         physics.gravity = Vector::new(0.0, 0.0, -config.gravity);
         physics.integration_parameters.dt = config.dt;
         physics.integration_parameters.num_solver_iterations = config.solver_iterations;
+        physics.integration_parameters.num_internal_pgs_iterations = config.pgs_iterations;
         physics.integration_parameters.length_unit = 0.1;
         physics.integration_parameters.contact_clustering = false;
         physics.integration_parameters.warmstart_joints = true;

@@ -1,11 +1,19 @@
-//! Scripted Clamp Drive: close both Vs (stalled on the wall they press) and drive forward.
+//! Scripted Clamp Drive: close both Vs towards their clamp angles (stalled on the wall they
+//! press) and drive forward.
 
-use super::{world, Joints, CLAMP_SPEED};
+use super::{clamp_speed, sensing::sense, world, Joints};
 use crate::policy::{Command, Context, Policy, PolicyError};
 use crate::skill::Skill;
 use rapier3d::math::Real;
 
-/// Clamps both Vs, holds J3 where it was when the skill started, drives every wheel forward.
+/// How far a bending joint may be from its hold target for the Vs to count as clamped into
+/// shape (rad): the hold margin plus room for a pipe a little off its nominal diameter.
+const CLAMP_TOLERANCE: Real = 0.15;
+
+/// Clamps both Vs, holds J3 where it was when the skill started, and drives every wheel
+/// forward once both Vs press all their wheels on the wall or are in their clamp shape
+/// (wheels pushing a half-clamped chain buckle it: their 40 N each overpower the 3 N·m
+/// joints).
 #[derive(Clone, Debug, Default)]
 pub struct ClampDrive {
     hold_j3: Option<Real>,
@@ -23,15 +31,23 @@ impl Policy for ClampDrive {
     fn act(&mut self, ctx: &Context) -> Result<Command, PolicyError> {
         let w = world(ctx)?;
         let j = Joints::new(w);
-        let q3 = *self
-            .hold_j3
-            .get_or_insert_with(|| w.robot.joint_angle(&w.physics.bodies, 2));
-        let mut a = [1.0; 12];
-        a[6] = CLAMP_SPEED;
-        a[7] = CLAMP_SPEED;
+        let sensed = sense(w);
+        let q = sensed.joints;
+        let q3 = *self.hold_j3.get_or_insert(q[2]);
+        let (outer_hold, inner_hold) = j.hold();
+        let targets = [outer_hold, inner_hold, inner_hold, outer_hold];
+        let bending = [q[0], q[1], q[3], q[4]];
+        let in_shape = bending
+            .iter()
+            .zip(targets)
+            .all(|(q, t)| (t - q).abs() < CLAMP_TOLERANCE);
+        let clamped = sensed.clamped == [true, true];
+        let mut a = [if in_shape || clamped { 1.0 } else { 0.0 }; 12];
+        a[6] = clamp_speed(q[0], outer_hold);
+        a[7] = clamp_speed(q[1], inner_hold);
         a[8] = j.rotation(q3);
-        a[9] = CLAMP_SPEED;
-        a[10] = CLAMP_SPEED;
+        a[9] = clamp_speed(q[3], inner_hold);
+        a[10] = clamp_speed(q[4], outer_hold);
         a[11] = j.camera(0.0);
         Ok(Command {
             action: a,

@@ -11,7 +11,7 @@
 //! 6. *drive* — w1..w3 forward, the clamped front V pulls the robot into the bend.
 //!
 //! An aligned robot skips phases 1 and 2. Re-activated for the same bend, it goes on where
-//! it stopped.
+//! it stopped; after another skill ran in between, it starts over.
 
 use super::sensing::{sense, Sensed};
 use super::{
@@ -40,6 +40,7 @@ pub struct EnterTurn {
 #[derive(Clone, Copy, Debug)]
 struct State {
     bend: usize,
+    last_step: u32,
     phase: Phase,
     steps: u32,
     hold_j3: Real,
@@ -47,14 +48,15 @@ struct State {
 }
 
 impl EnterTurn {
-    fn state_for(&mut self, s: &Sensed) -> State {
+    fn state_for(&mut self, ctx: &Context, s: &Sensed) -> State {
         let bend = super::turn_bend(s);
         match self.state {
-            Some(st) if st.bend == bend => st,
+            Some(st) if st.bend == bend && super::continues(ctx, st.last_step) => st,
             _ => {
                 let misaligned = s.front_roll_error.is_some_and(|e| e.abs() > ALIGN_ABOVE);
                 State {
                     bend,
+                    last_step: 0,
                     phase: if misaligned {
                         Phase::OpenFront
                     } else {
@@ -96,7 +98,8 @@ impl Policy for EnterTurn {
     fn act(&mut self, ctx: &Context) -> Result<Command, PolicyError> {
         let w = world(ctx)?;
         let s = sense(w);
-        let mut st = self.state_for(&s);
+        let mut st = self.state_for(ctx, &s);
+        st.last_step = ctx.env.info().steps;
         if let Some(p) = next_phase(&st, &s) {
             st.phase = p;
             st.steps = 0;
@@ -116,7 +119,7 @@ impl Policy for EnterTurn {
             a[7] = j.bend(0.0);
         } else {
             a[6] = CLAMP_SPEED;
-            a[7] = j.bend(j.inner());
+            a[7] = j.bend(inner_hold);
         }
         a[8] = match st.phase {
             Phase::Rotate => j.rotation(st.target_j3),

@@ -6,15 +6,16 @@
 //! 2. *align rear* — J3 goes back to zero, so the rear V's plane is the front's (the bend's);
 //! 3. *clamp rear* — J5 closes, J4 at [`super::EXIT_J4`];
 //! 4. *open front* — J1 and J2 go straight;
-//! 5. *drive* — w4..w6 forward, the clamped rear V pushes itself through the bend.
+//! 5. *drive* — w4..w6 forward, the clamped rear V pushes itself through the bend; once the
+//!    tail wheel has left the bend the rear V takes its straight-pipe clamp shape.
 //!
 //! A rear V already in line skips phases 1 and 2. Re-activated for the same bend, it goes on
-//! where it stopped.
+//! where it stopped; after another skill ran in between, it starts over.
 
 use super::sensing::{sense, Sensed};
 use super::{
-    open_speed, world, Joints, ALIGNED_BELOW, ALIGN_ABOVE, CLAMP_SPEED, EXIT_J4, PHASE_TIMEOUT,
-    STRAIGHT,
+    clamp_speed, open_speed, world, Joints, ALIGNED_BELOW, ALIGN_ABOVE, CLAMP_SPEED, EXIT_J4,
+    PHASE_TIMEOUT, STRAIGHT,
 };
 use crate::policy::{Command, Context, Policy, PolicyError};
 use crate::skill::Skill;
@@ -37,17 +38,19 @@ pub struct ExitTurn {
 #[derive(Clone, Copy, Debug)]
 struct State {
     bend: usize,
+    last_step: u32,
     phase: Phase,
     steps: u32,
 }
 
 impl ExitTurn {
-    fn state_for(&mut self, s: &Sensed) -> State {
+    fn state_for(&mut self, ctx: &Context, s: &Sensed) -> State {
         let bend = super::turn_bend(s);
         match self.state {
-            Some(st) if st.bend == bend => st,
+            Some(st) if st.bend == bend && super::continues(ctx, st.last_step) => st,
             _ => State {
                 bend,
+                last_step: 0,
                 phase: if s.joints[2].abs() > ALIGN_ABOVE {
                     Phase::OpenRear
                 } else {
@@ -75,6 +78,13 @@ fn next_phase(st: &State, s: &Sensed) -> Option<Phase> {
     }
 }
 
+/// Whether the tail wheel has left bend `index`: the rear V is in straight pipe again and
+/// takes its straight clamp shape, which lines the middle modules up with the pipe for the
+/// Clamp Drive that follows.
+fn rear_clear_of(s: &Sensed, index: usize) -> bool {
+    s.bends.get(index).is_some_and(|b| s.tail_s > b.s_end)
+}
+
 impl Policy for ExitTurn {
     fn reset(&mut self, _seed: u64) {
         self.state = None;
@@ -83,7 +93,8 @@ impl Policy for ExitTurn {
     fn act(&mut self, ctx: &Context) -> Result<Command, PolicyError> {
         let w = world(ctx)?;
         let s = sense(w);
-        let mut st = self.state_for(&s);
+        let mut st = self.state_for(ctx, &s);
+        st.last_step = ctx.env.info().steps;
         if let Some(p) = next_phase(&st, &s) {
             st.phase = p;
             st.steps = 0;
@@ -107,6 +118,9 @@ impl Policy for ExitTurn {
         if matches!(st.phase, Phase::OpenRear | Phase::AlignRear) {
             a[9] = j.bend(0.0);
             a[10] = open_speed(q[4]);
+        } else if rear_clear_of(&s, st.bend) {
+            a[9] = j.bend(inner_hold);
+            a[10] = clamp_speed(q[4], outer_hold);
         } else {
             a[9] = j.bend(EXIT_J4);
             a[10] = CLAMP_SPEED;

@@ -51,18 +51,64 @@ const STRAIGHT: Real = 0.08;
 /// Steps after which a turn phase moves on even if its condition has not been seen.
 const PHASE_TIMEOUT: u32 = 40;
 
+/// Slack (m) by which the robot may slip back across a rule's threshold before the running
+/// skill gives way: without it a few millimetres of slip while a V re-clamps flip the
+/// master between neighbouring skills.
+const RULE_SLACK: Real = 0.05;
+
+/// Arclength thresholds of the rules (m).
+#[derive(Clone, Copy, Debug)]
+struct Thresholds {
+    enter_before: Real,
+    front_clear: Real,
+    tail_clear: Real,
+}
+
+const THRESHOLDS: Thresholds = Thresholds {
+    enter_before: ENTER_BEFORE_M,
+    front_clear: FRONT_CLEAR_M,
+    tail_clear: TAIL_CLEAR_M,
+};
+
+impl Thresholds {
+    /// The thresholds loosened by [`RULE_SLACK`] in favour of `skill`, so that it keeps
+    /// running until the robot is clearly out of its stretch.
+    fn favouring(skill: Skill) -> Self {
+        let mut t = THRESHOLDS;
+        match skill {
+            Skill::ClampDrive => t.tail_clear -= RULE_SLACK,
+            Skill::EnterTurn => t.enter_before += RULE_SLACK,
+            Skill::ExitTurn => t.front_clear -= RULE_SLACK,
+        }
+        t
+    }
+
+    /// The skill these thresholds call for.
+    fn rule(&self, s: &Sensed) -> Skill {
+        let Some(b) = s.bend_ahead_of_tail(self.tail_clear) else {
+            return Skill::ClampDrive;
+        };
+        if s.module_s[2] > b.s_end + self.front_clear {
+            Skill::ExitTurn
+        } else if s.nose_s >= b.s_start - self.enter_before {
+            Skill::EnterTurn
+        } else {
+            Skill::ClampDrive
+        }
+    }
+}
+
 /// The skill the rules call for: Clamp Drive on straight pipe, Enter Turn from just before
 /// a bend until the front V is through, Exit Turn until the tail is through.
 pub fn rule(s: &Sensed) -> Skill {
-    let Some(b) = s.bend_ahead_of_tail(TAIL_CLEAR_M) else {
-        return Skill::ClampDrive;
-    };
-    if s.module_s[2] > b.s_end + FRONT_CLEAR_M {
-        Skill::ExitTurn
-    } else if s.nose_s >= b.s_start - ENTER_BEFORE_M {
-        Skill::EnterTurn
-    } else {
-        Skill::ClampDrive
+    THRESHOLDS.rule(s)
+}
+
+/// The rules with hysteresis: `running` goes on while the loosened rules still call for it.
+pub fn rule_after(s: &Sensed, running: Option<Skill>) -> Skill {
+    match running {
+        Some(skill) if Thresholds::favouring(skill).rule(s) == skill => skill,
+        _ => rule(s),
     }
 }
 
@@ -73,17 +119,23 @@ fn turn_bend(s: &Sensed) -> usize {
         .map_or(usize::MAX, |b| b.index)
 }
 
-/// A scripted skill's end condition: the rules call for another skill than `skill`.
+/// Whether a turn skill last acted on the step just before this one: it then goes on with
+/// its phases, otherwise (another skill ran in between) it starts over.
+fn continues(ctx: &Context, last_step: u32) -> bool {
+    ctx.env.info().steps == last_step.wrapping_add(1)
+}
+
+/// A scripted skill's end condition: the rules (with hysteresis) call for another skill.
 fn rule_moves_on(ctx: &Context, skill: Skill) -> bool {
     ctx.env
         .world()
-        .is_some_and(|w| rule(&sensing::sense(w)) != skill)
+        .is_some_and(|w| rule_after(&sensing::sense(w), Some(skill)) != skill)
 }
 
 /// The agent `scripted`: the rule-based master over the three scripted skills.
 pub fn agent() -> Hierarchical {
     Hierarchical::new(
-        Box::new(ScriptedMaster),
+        Box::new(ScriptedMaster::default()),
         [
             Box::new(ClampDrive::default()),
             Box::new(EnterTurn::default()),
@@ -133,14 +185,25 @@ impl<'a> Joints<'a> {
         let (outer, inner) = self.p.clamp_angles(self.diameter).unwrap_or((0.9, 0.5));
         (outer + HOLD_MARGIN, inner + HOLD_MARGIN)
     }
-
-    /// The inner clamp angle in straight pipe.
-    fn inner(&self) -> Real {
-        self.p.clamp_angles(self.diameter).map_or(0.5, |a| a.1)
-    }
 }
+
+/// Velocity-mode action (per radian of error) with which a joint seeks a target angle.
+const SEEK_GAIN: Real = 3.0;
 
 /// Velocity-mode action that drives a joint at `q` back to zero.
 fn open_speed(q: Real) -> Real {
-    (-2.0 * q).clamp(-1.0, 1.0)
+    seek_speed(q, 0.0, 1.0)
+}
+
+/// Velocity-mode action that closes a joint at `q` towards `target` (a clamp angle plus the
+/// hold margin) at up to [`CLAMP_SPEED`], and opens it if it is past the target: a joint
+/// stalled on the wall short of its target keeps pressing, an over-closed V (the chain
+/// folded around a tilted middle) straightens out.
+fn clamp_speed(q: Real, target: Real) -> Real {
+    seek_speed(q, target, CLAMP_SPEED)
+}
+
+/// Velocity-mode action proportional to the error towards `target`, at most `max`.
+fn seek_speed(q: Real, target: Real, max: Real) -> Real {
+    (SEEK_GAIN * (target - q)).clamp(-max, max)
 }

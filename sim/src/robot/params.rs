@@ -66,7 +66,9 @@ pub struct RobotParams {
     /// Bending joints J1, J2, J4, J5 (positive angles close the V: clamping). ±110° range;
     /// 3 N·m and 1.5 rad/s are typical of a 6 W micro gear-motor with a 1:300 reduction.
     pub bending: ActuatorLimits,
-    /// Rotation joint J3 about the long axis: a full turn each way, 1.5 N·m.
+    /// Rotation joint J3 about the long axis: a full turn each way, 3 N·m (the bending joints'
+    /// gear-motor). At 1.5 N·m a robot wedged in a bend with its wheels pushing (~250 N on
+    /// the wall) twisted J3 until the V's plane turned into the bend and ground through it.
     pub rotation: ActuatorLimits,
     /// Camera tilt joint J6 (in the front V's bending plane): ±90°.
     pub camera: ActuatorLimits,
@@ -103,7 +105,7 @@ impl Default for RobotParams {
                 min_pos: -180f32.to_radians(),
                 max_pos: 180f32.to_radians(),
                 max_speed: 1.5,
-                max_torque: 1.5,
+                max_torque: 3.0,
                 stiffness: 40.0,
                 damping: 0.5,
                 max_lead: 0.1,

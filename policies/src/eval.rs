@@ -18,7 +18,8 @@ use crate::registry::{self, RegistryError};
 pub struct EpisodeResult {
     /// The episode's seed (network for dynamic scenarios, noise, stochastic agents).
     pub seed: u64,
-    /// Distance travelled along the centerline since reset (m).
+    /// How far along the network the robot got: the centerline arclength of its front
+    /// module from the network's entry (m), so a success reports the full path length.
     pub distance_m: f32,
     /// Whether the front module reached the end point.
     pub success: bool,
@@ -138,7 +139,7 @@ pub fn run_episode(
     let info = env.info();
     Ok(EpisodeResult {
         seed,
-        distance_m: info.distance_m,
+        distance_m: info.progress_m,
         success: info.end == Some(EndReason::Success),
         steps: info.steps,
         sim_s: info.sim_time_s,

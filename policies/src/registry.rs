@@ -1,11 +1,28 @@
 //! The agent registry: turns an agent's name (`naive-drive`, `random`, …) into a fresh,
 //! runnable [`Policy`].
 //!
-//! Every agent comes from one table, [`catalogue`]: built-ins now; model-backed agents (from a
-//! models directory) are appended there, so `agent`, `names` and `list` see them at once.
+//! Every agent comes from one table, [`catalogue`]: the built-ins, then one agent per model
+//! card in the models directory ([`models_dir`]), so a trained model becomes an agent by its
+//! card, without code. A `flat` card is the agent itself; a `master` card runs over the skills
+//! its `skills` map names (skill cards or `scripted`); a `skill` card runs in its slot under
+//! the scripted master with the other two skills scripted.
 
 use crate::baselines::{NaiveDrive, RandomPolicy};
+use crate::executor::Hierarchical;
+use crate::onnx::{self, Discovered, ModelCard, OnnxError, Role, SkillSource};
 use crate::policy::{Policy, PolicyError};
+use crate::skill::Skill;
+use std::path::{Path, PathBuf};
+
+/// Environment variable naming the directory whose model cards become agents.
+pub const MODELS_DIR_VAR: &str = "PIRATE_MODELS_DIR";
+
+/// The models directory: `$PIRATE_MODELS_DIR` if set, else `policies/models/`.
+pub fn models_dir() -> PathBuf {
+    std::env::var_os(MODELS_DIR_VAR)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("models"))
+}
 
 /// Why no agent could be made.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
@@ -84,14 +101,96 @@ fn builtins() -> Vec<Entry> {
     ]
 }
 
-/// Every agent there is, in listing order: the one place new sources of agents are added.
-fn catalogue() -> Vec<Entry> {
-    builtins()
+/// One agent per valid model card in `dir` (none if the directory does not exist). Cards
+/// that fail to parse or lack their model are left out; `pirate` reports them when listing.
+fn model_agents(dir: &Path) -> Vec<Entry> {
+    let Ok(found) = onnx::discover(dir) else {
+        return Vec::new();
+    };
+    found
+        .into_iter()
+        .filter_map(Result::ok)
+        .map(|d| model_entry(d, dir.to_path_buf()))
+        .collect()
+}
+
+/// The catalogue row for one discovered model.
+fn model_entry(d: Discovered, dir: PathBuf) -> Entry {
+    let card = d.card;
+    let description = format!(
+        "ONNX {} model, {:?} state, trained {} steps (seed {}): {}",
+        card.role, card.state_set, card.training.steps, card.training.seed, card.training.command
+    );
+    let name = card.name.clone();
+    let card_path = d.card_path;
+    Entry::new(&name, &description, move || {
+        build_model_agent(&card, &card_path, &dir).map_err(|e| PolicyError::Other(e.to_string()))
+    })
+}
+
+/// Builds the agent a card describes, loading every model it needs.
+fn build_model_agent(
+    card: &ModelCard,
+    card_path: &Path,
+    dir: &Path,
+) -> Result<Box<dyn Policy>, OnnxError> {
+    match card.role {
+        Role::Flat => onnx::load_policy(card_path),
+        Role::Master => {
+            let master = onnx::load_master(card_path)?;
+            let skills = skill_set(|s| match card.skill_source(s) {
+                Some(SkillSource::Card(name)) => {
+                    onnx::load_policy(dir.join(format!("{name}.json")))
+                }
+                _ => Ok(crate::scripted::skill(s)),
+            })?;
+            Ok(Box::new(Hierarchical::new(master, skills)))
+        }
+        Role::Skill => {
+            let skills = skill_set(|s| {
+                if Some(s) == card.skill {
+                    onnx::load_policy(card_path)
+                } else {
+                    Ok(crate::scripted::skill(s))
+                }
+            })?;
+            Ok(Box::new(Hierarchical::new(
+                Box::new(crate::scripted::ScriptedMaster::default()),
+                skills,
+            )))
+        }
+    }
+}
+
+/// One policy per skill, in [`Skill::ALL`] order, from `make`.
+fn skill_set(
+    mut make: impl FnMut(Skill) -> Result<Box<dyn Policy>, OnnxError>,
+) -> Result<[Box<dyn Policy>; 3], OnnxError> {
+    let [a, b, c] = Skill::ALL;
+    Ok([make(a)?, make(b)?, make(c)?])
+}
+
+/// Every agent there is with the models of `dir`, in listing order: the one place new
+/// sources of agents are added.
+fn catalogue(dir: &Path) -> Vec<Entry> {
+    let mut entries = builtins();
+    let builtin_names: Vec<String> = entries.iter().map(|e| e.info.name.clone()).collect();
+    entries.extend(
+        model_agents(dir)
+            .into_iter()
+            .filter(|e| !builtin_names.contains(&e.info.name)),
+    );
+    entries
 }
 
 /// A fresh instance of the agent called `name`; an unknown name lists the known ones.
 pub fn agent(name: &str) -> Result<Box<dyn Policy>, RegistryError> {
-    let entries = catalogue();
+    agent_in(name, &models_dir())
+}
+
+/// [`agent`] with the models of `dir`.
+fn agent_in(name: &str, dir: &Path) -> Result<Box<dyn Policy>, RegistryError> {
+    let entries = catalogue(dir);
     match entries.iter().find(|e| e.info.name == name) {
         Some(e) => (e.make)().map_err(|source| RegistryError::Build {
             name: name.to_string(),
@@ -111,12 +210,87 @@ pub fn names() -> Vec<String> {
 
 /// Every registered agent with its description, in listing order.
 pub fn list() -> Vec<AgentInfo> {
-    catalogue().into_iter().map(|e| e.info).collect()
+    list_in(&models_dir())
+}
+
+/// [`list`] with the models of `dir`.
+fn list_in(dir: &Path) -> Vec<AgentInfo> {
+    catalogue(dir).into_iter().map(|e| e.info).collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::onnx::testing::*;
+    use crate::policy::Context;
+    use pirate_sim::env::{Env, EnvConfig};
+    use pirate_sim::scenario;
+
+    #[test]
+    fn model_cards_in_the_models_directory_become_agents() {
+        let dir = TempDir::new("registry");
+        let lin = Linear::new(90, 12, 3);
+        write_pair(
+            dir.path(),
+            &kinematic_card("tiny-flat", Role::Flat, None),
+            &policy_model(90, &lin, &lin),
+        );
+        write_pair(
+            dir.path(),
+            &kinematic_card("tiny-exit", Role::Skill, Some(Skill::ExitTurn)),
+            &policy_model(90, &lin, &lin),
+        );
+        let mut master = kinematic_card("tiny-master", Role::Master, None);
+        master.skills = Some(
+            [
+                ("clamp-drive", "scripted"),
+                ("enter-turn", "scripted"),
+                ("exit-turn", "tiny-exit"),
+            ]
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect(),
+        );
+        write_pair(
+            dir.path(),
+            &master,
+            &master_model(90, &Linear::new(90, 3, 4)),
+        );
+        write_card(dir.path(), &kinematic_card("no-model", Role::Flat, None));
+
+        let listed = list_in(dir.path());
+        let names: Vec<&str> = listed.iter().map(|a| a.name.as_str()).collect();
+        for n in ["tiny-flat", "tiny-exit", "tiny-master"] {
+            assert!(names.contains(&n), "{n} missing from {names:?}");
+        }
+        assert!(!names.contains(&"no-model"));
+        let flat = listed.iter().find(|a| a.name == "tiny-flat").unwrap();
+        assert!(
+            flat.description.contains("ONNX flat"),
+            "{}",
+            flat.description
+        );
+
+        let sc = scenario::find("straight-2m").unwrap();
+        let mut env = Env::new(sc, EnvConfig::default()).unwrap();
+        for n in ["tiny-flat", "tiny-exit", "tiny-master"] {
+            let mut agent = agent_in(n, dir.path()).unwrap();
+            let (obs, _) = env.reset(0);
+            agent.reset(0);
+            let cmd = agent
+                .act(&Context {
+                    obs: &obs,
+                    env: &env,
+                })
+                .unwrap();
+            assert!(cmd.action.iter().all(|a| a.is_finite()), "{n}: {cmd:?}");
+        }
+        let err = agent_in("no-model", dir.path())
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(err.contains("unknown agent"), "{err}");
+    }
 
     #[test]
     fn every_listed_name_builds_and_names_are_unique() {

@@ -15,7 +15,7 @@ pub mod model;
 pub mod policy;
 
 #[cfg(test)]
-mod testing;
+pub(crate) mod testing;
 
 use std::path::{Path, PathBuf};
 

@@ -20,7 +20,7 @@ pub use exit_turn::ExitTurn;
 pub use master::ScriptedMaster;
 
 use crate::executor::Hierarchical;
-use crate::policy::{Context, PolicyError};
+use crate::policy::{Context, Policy, PolicyError};
 use crate::skill::Skill;
 use pirate_sim::robot::actuators::position_action;
 use pirate_sim::robot::RobotParams;
@@ -134,14 +134,16 @@ fn rule_moves_on(ctx: &Context, skill: Skill) -> bool {
 
 /// The agent `scripted`: the rule-based master over the three scripted skills.
 pub fn agent() -> Hierarchical {
-    Hierarchical::new(
-        Box::new(ScriptedMaster::default()),
-        [
-            Box::new(ClampDrive::default()),
-            Box::new(EnterTurn::default()),
-            Box::new(ExitTurn::default()),
-        ],
-    )
+    Hierarchical::new(Box::new(ScriptedMaster::default()), Skill::ALL.map(skill))
+}
+
+/// A fresh scripted expert for `skill`.
+pub fn skill(skill: Skill) -> Box<dyn Policy> {
+    match skill {
+        Skill::ClampDrive => Box::new(ClampDrive::default()),
+        Skill::EnterTurn => Box::new(EnterTurn::default()),
+        Skill::ExitTurn => Box::new(ExitTurn::default()),
+    }
 }
 
 /// The world behind a context, or an error if the episode has not started.

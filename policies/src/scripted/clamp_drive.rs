@@ -10,21 +10,18 @@ use rapier3d::math::Real;
 /// shape (rad): the hold margin plus room for a pipe a little off its nominal diameter.
 const CLAMP_TOLERANCE: Real = 0.15;
 
-/// Clamps both Vs, holds J3 where it was when the skill started, and drives every wheel
-/// forward once both Vs press all their wheels on the wall or are in their clamp shape
+/// Clamps both Vs, holds J3 where it was when the skill started (after another skill ran;
+/// a run of Clamp Drive options keeps one hold angle), and drives every wheel forward once
+/// both Vs grip the wall with their outer and apex wheels or are in their clamp shape
 /// (wheels pushing a half-clamped chain buckle it: their 40 N each overpower the 3 N·m
 /// joints).
 #[derive(Clone, Debug, Default)]
 pub struct ClampDrive {
-    hold_j3: Option<Real>,
+    hold_j3: Option<(Real, u32)>,
 }
 
 impl Policy for ClampDrive {
     fn reset(&mut self, _seed: u64) {
-        self.hold_j3 = None;
-    }
-
-    fn activate(&mut self, _ctx: &Context) {
         self.hold_j3 = None;
     }
 
@@ -33,7 +30,11 @@ impl Policy for ClampDrive {
         let j = Joints::new(w);
         let sensed = sense(w);
         let q = sensed.joints;
-        let q3 = *self.hold_j3.get_or_insert(q[2]);
+        let q3 = match self.hold_j3 {
+            Some((q3, last)) if super::continues(ctx, last) => q3,
+            _ => q[2],
+        };
+        self.hold_j3 = Some((q3, ctx.env.info().steps));
         let (outer_hold, inner_hold) = j.hold();
         let targets = [outer_hold, inner_hold, inner_hold, outer_hold];
         let bending = [q[0], q[1], q[3], q[4]];
@@ -41,8 +42,9 @@ impl Policy for ClampDrive {
             .iter()
             .zip(targets)
             .all(|(q, t)| (t - q).abs() < CLAMP_TOLERANCE);
-        let clamped = sensed.clamped == [true, true];
-        let mut a = [if in_shape || clamped { 1.0 } else { 0.0 }; 12];
+        let p = &sensed.pressed;
+        let gripping = p[0] && p[1] && p[4] && p[5];
+        let mut a = [if in_shape || gripping { 1.0 } else { 0.0 }; 12];
         a[6] = clamp_speed(q[0], outer_hold);
         a[7] = clamp_speed(q[1], inner_hold);
         a[8] = j.rotation(q3);

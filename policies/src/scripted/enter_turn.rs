@@ -10,7 +10,9 @@
 //!    middle modules cannot enter a bend whose plane the rear V cannot bend in);
 //! 6. *drive* — w1..w3 forward, the clamped front V pulls the robot into the bend.
 //!
-//! An aligned robot skips phases 1 and 2. Re-activated for the same bend, it goes on where
+//! An aligned robot skips phases 1 and 2. Before a climbing bend phase 6 is *clamp rear*
+//! instead (J4, J5 back to their hold angles), the whole robot now apex inward: Clamp Drive
+//! takes such a bend. Re-activated for the same bend, it goes on where
 //! it stopped; after another skill ran in between, it starts over.
 
 use super::sensing::{sense, Sensed};
@@ -29,6 +31,7 @@ enum Phase {
     OpenRear,
     AlignRear,
     Drive,
+    ClampRear,
 }
 
 /// The scripted Enter Turn skill.
@@ -71,6 +74,12 @@ impl EnterTurn {
     }
 }
 
+/// Whether the bend being turned into is a climbing one, for which Enter Turn only lines the
+/// front V up and clamps it (Clamp Drive takes the bend).
+fn climbing(st: &State, s: &Sensed) -> bool {
+    s.bends.get(st.bend).is_some_and(|b| b.climbing)
+}
+
 fn next_phase(st: &State, s: &Sensed) -> Option<Phase> {
     let q = &s.joints;
     let timed_out = st.steps >= PHASE_TIMEOUT;
@@ -84,6 +93,9 @@ fn next_phase(st: &State, s: &Sensed) -> Option<Phase> {
         Phase::ClampFront if (s.clamped[0] && st.steps >= 6) || timed_out => Some(Phase::OpenRear),
         Phase::OpenRear if (q[3].abs() < STRAIGHT && q[4].abs() < STRAIGHT) || timed_out => {
             Some(Phase::AlignRear)
+        }
+        Phase::AlignRear if climbing(st, s) && (q[2].abs() < ALIGNED_BELOW || timed_out) => {
+            Some(Phase::ClampRear)
         }
         Phase::AlignRear if q[2].abs() < ALIGNED_BELOW || timed_out => Some(Phase::Drive),
         _ => None,
@@ -123,7 +135,7 @@ impl Policy for EnterTurn {
         }
         a[8] = match st.phase {
             Phase::Rotate => j.rotation(st.target_j3),
-            Phase::AlignRear | Phase::Drive => j.rotation(0.0),
+            Phase::AlignRear | Phase::Drive | Phase::ClampRear => j.rotation(0.0),
             _ => j.rotation(st.hold_j3),
         };
         if matches!(st.phase, Phase::OpenRear | Phase::AlignRear | Phase::Drive) {

@@ -26,7 +26,7 @@ use pirate_sim::robot::actuators::position_action;
 use pirate_sim::robot::RobotParams;
 use pirate_sim::world::World;
 use rapier3d::math::Real;
-use sensing::Sensed;
+use sensing::{Bend, Sensed};
 
 /// Speed (action units) at which a V closes to clamp; stalled on the wall it pushes.
 pub const CLAMP_SPEED: Real = 0.3;
@@ -56,18 +56,38 @@ const PHASE_TIMEOUT: u32 = 40;
 /// master between neighbouring skills.
 const RULE_SLACK: Real = 0.05;
 
-/// Arclength thresholds of the rules (m).
+/// Roll error above which the front is turned apex inward before a climbing bend (rad,
+/// ~20°); Clamp Drive takes the bend with less.
+const ALIGN_CLIMB_ABOVE: Real = 0.35;
+
+/// Whether an Enter Turn lining up for a climbing bend is done: both halves in line (J3
+/// near zero), both Vs pressing their outer and apex wheels on the wall again (in vertical
+/// pipe the middle wheels often hang free), the apex within [`ALIGN_CLIMB_ABOVE`] of inward.
+fn climb_aligned(s: &Sensed) -> bool {
+    let p = &s.pressed;
+    p[0] && p[1]
+        && p[4]
+        && p[5]
+        && s.joints[2].abs() < ALIGN_CLIMB_ABOVE
+        && s.front_roll_error
+            .is_some_and(|e| e.abs() < ALIGN_CLIMB_ABOVE)
+}
+
+/// Arclength thresholds of the rules (m), and whether an Enter Turn aligning for a climbing
+/// bend is held until it is done.
 #[derive(Clone, Copy, Debug)]
 struct Thresholds {
     enter_before: Real,
     front_clear: Real,
     tail_clear: Real,
+    aligning: bool,
 }
 
 const THRESHOLDS: Thresholds = Thresholds {
     enter_before: ENTER_BEFORE_M,
     front_clear: FRONT_CLEAR_M,
     tail_clear: TAIL_CLEAR_M,
+    aligning: false,
 };
 
 impl Thresholds {
@@ -77,17 +97,51 @@ impl Thresholds {
         let mut t = THRESHOLDS;
         match skill {
             Skill::ClampDrive => t.tail_clear -= RULE_SLACK,
-            Skill::EnterTurn => t.enter_before += RULE_SLACK,
+            Skill::EnterTurn => {
+                t.enter_before += RULE_SLACK;
+                t.aligning = true;
+            }
             Skill::ExitTurn => t.front_clear -= RULE_SLACK,
         }
         t
     }
 
     /// The skill these thresholds call for.
+    /// The bend the rules work on: the first one the tail has not cleared, or the next one
+    /// when bends follow closer than the robot is long and the front, through the first,
+    /// is already at the next (the turn into it then pulls the rear through both).
+    fn focus(&self, s: &Sensed) -> Option<Bend> {
+        let b = s.bend_ahead_of_tail(self.tail_clear)?;
+        let next = s.bends.get(b.index + 1).copied();
+        Some(match next {
+            Some(n)
+                if s.module_s[2] > b.s_end + self.front_clear
+                    && s.nose_s >= n.s_start - self.enter_before =>
+            {
+                n
+            }
+            _ => b,
+        })
+    }
+
     fn rule(&self, s: &Sensed) -> Skill {
-        let Some(b) = s.bend_ahead_of_tail(self.tail_clear) else {
+        let Some(b) = self.focus(s) else {
             return Skill::ClampDrive;
         };
+        if b.climbing {
+            let near = s.nose_s >= b.s_start - self.enter_before && s.nose_s < b.s_start;
+            let align = if self.aligning {
+                !climb_aligned(s)
+            } else {
+                s.front_roll_error
+                    .is_some_and(|e| e.abs() > ALIGN_CLIMB_ABOVE)
+            };
+            return if near && align {
+                Skill::EnterTurn
+            } else {
+                Skill::ClampDrive
+            };
+        }
         if s.module_s[2] > b.s_end + self.front_clear {
             Skill::ExitTurn
         } else if s.nose_s >= b.s_start - self.enter_before {
@@ -99,7 +153,9 @@ impl Thresholds {
 }
 
 /// The skill the rules call for: Clamp Drive on straight pipe, Enter Turn from just before
-/// a bend until the front V is through, Exit Turn until the tail is through.
+/// a bend until the front V is through, Exit Turn until the tail is through. A climbing
+/// bend is taken by Clamp Drive, after an Enter Turn that only lines the front V up apex
+/// inward if it is far off.
 pub fn rule(s: &Sensed) -> Skill {
     THRESHOLDS.rule(s)
 }
@@ -112,11 +168,10 @@ pub fn rule_after(s: &Sensed, running: Option<Skill>) -> Skill {
     }
 }
 
-/// Index of the bend a turn is working on (the first one the tail has not cleared), so a
-/// re-activated turn skill can tell whether it is still on the same bend.
+/// Index of the bend a turn is working on (the rules' focus), so a re-activated turn skill
+/// can tell whether it is still on the same bend.
 fn turn_bend(s: &Sensed) -> usize {
-    s.bend_ahead_of_tail(TAIL_CLEAR_M)
-        .map_or(usize::MAX, |b| b.index)
+    THRESHOLDS.focus(s).map_or(usize::MAX, |b| b.index)
 }
 
 /// Whether a turn skill last acted on the step just before this one: it then goes on with

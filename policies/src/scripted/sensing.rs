@@ -9,6 +9,9 @@ use pirate_sim::sensors::readings;
 use pirate_sim::world::World;
 use rapier3d::math::{Real, Vector};
 
+/// A bend counts as climbing when its entry tangent points up by more than this (cos 45°).
+pub const CLIMBING_ABOVE: Real = 0.7;
+
 /// A bend of the network, as the experts plan around it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bend {
@@ -20,6 +23,10 @@ pub struct Bend {
     pub s_end: Real,
     /// Unit vector from the centerline at the bend's entry towards its centre of curvature.
     pub inward: Vector,
+    /// Whether the robot enters the bend climbing (out of a vertical section). Such a bend is
+    /// taken apex inward by Clamp Drive: the clamped rear pushes the front V round the
+    /// corner, which a front V hauling the whole robot up by itself cannot do.
+    pub climbing: bool,
 }
 
 /// The bends of `network` in travel order.
@@ -34,6 +41,7 @@ pub fn bends(network: &PipeNetwork) -> Vec<Bend> {
             s_start: seg.s_start,
             s_end: seg.s_end(),
             inward: seg.pose.rotation * Vector::Z,
+            climbing: (seg.pose.rotation * Vector::X).z > CLIMBING_ABOVE,
         })
         .collect()
 }
@@ -51,10 +59,13 @@ pub struct Sensed {
     pub joints: [Real; 6],
     /// Whether the front and the rear V press all their wheels on the wall.
     pub clamped: [bool; 2],
+    /// Whether each wheel w1..w6 presses on the wall.
+    pub pressed: [bool; 6],
     /// The bends of the network.
     pub bends: Vec<Bend>,
-    /// Roll of the front half's bending plane away from `bend`'s plane with the apex
-    /// outward (rad, signed about the pipe axis), for the bend the front is heading into.
+    /// Roll of the front half's bending plane away from `bend`'s plane with the apex on the
+    /// side the turn needs (rad, signed about the pipe axis), for the bend the front is
+    /// heading into.
     pub front_roll_error: Option<Real>,
 }
 
@@ -67,7 +78,9 @@ pub fn sense(world: &World) -> Sensed {
     let nose_s = s_of(handles.wheels[0]);
     let tail_s = s_of(handles.wheels[5]);
     let joints = readings::joint_positions(world);
-    let clamped = readings::clamp_state(&readings::wheel_normal_forces(world));
+    let forces = readings::wheel_normal_forces(world);
+    let clamped = readings::clamp_state(&forces);
+    let pressed = forces.map(|f| f > readings::CONTACT_THRESHOLD_N);
     let bends = bends(net);
     let front_roll_error = bends
         .iter()
@@ -79,19 +92,24 @@ pub fn sense(world: &World) -> Sensed {
         tail_s,
         joints,
         clamped,
+        pressed,
         bends,
         front_roll_error,
     }
 }
 
 /// Signed angle (about M3's long axis) that turns the front half's apex direction (M3's z)
-/// onto the outward direction of `bend`: the alignment the turn needs.
+/// onto the side of `bend` the turn needs it on: outward, or inward for a climbing bend.
 pub fn roll_error(world: &World, bend: &Bend) -> Real {
     let m3 = world.pose(world.robot.handles.modules[2]);
     let t = m3.rotation * Vector::X;
     let z = m3.rotation * Vector::Z;
-    let outward = -bend.inward;
-    let target = (outward - t * outward.dot(t)).normalize_or(z);
+    let apex = if bend.climbing {
+        bend.inward
+    } else {
+        -bend.inward
+    };
+    let target = (apex - t * apex.dot(t)).normalize_or(z);
     z.cross(target).dot(t).atan2(z.dot(target))
 }
 

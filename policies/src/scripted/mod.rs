@@ -80,6 +80,8 @@ struct Thresholds {
     enter_before: Real,
     front_clear: Real,
     tail_clear: Real,
+    /// How close the nose must be to the next bend for the focus to move on to it.
+    focus_before: Real,
     aligning: bool,
 }
 
@@ -87,6 +89,7 @@ const THRESHOLDS: Thresholds = Thresholds {
     enter_before: ENTER_BEFORE_M,
     front_clear: FRONT_CLEAR_M,
     tail_clear: TAIL_CLEAR_M,
+    focus_before: ENTER_BEFORE_M,
     aligning: false,
 };
 
@@ -96,9 +99,13 @@ impl Thresholds {
     fn favouring(skill: Skill) -> Self {
         let mut t = THRESHOLDS;
         match skill {
-            Skill::ClampDrive => t.tail_clear -= RULE_SLACK,
+            Skill::ClampDrive => {
+                t.tail_clear -= RULE_SLACK;
+                t.focus_before += RULE_SLACK;
+            }
             Skill::EnterTurn => {
                 t.enter_before += RULE_SLACK;
+                t.focus_before += RULE_SLACK;
                 t.aligning = true;
             }
             Skill::ExitTurn => t.front_clear -= RULE_SLACK,
@@ -116,7 +123,7 @@ impl Thresholds {
         Some(match next {
             Some(n)
                 if s.module_s[2] > b.s_end + self.front_clear
-                    && s.nose_s >= n.s_start - self.enter_before =>
+                    && s.nose_s >= n.s_start - self.focus_before =>
             {
                 n
             }

@@ -90,6 +90,30 @@ fn clamped_robot_drives_half_a_metre_in_ten_seconds() {
     assert!(ds >= 0.5, "clamped: {ds} m");
 }
 
+/// The wheel encoders count what the wheels turn: nothing while braked, about the distance
+/// driven (over the tyre radius) while driving.
+#[test]
+fn wheel_encoders_follow_the_wheels() {
+    let mut w = straight(0.1, true);
+    run(&mut w, &CLAMP, 0.5);
+    run(&mut w, &[0.0; 12], 1.0);
+    let braked = readings::wheel_speeds(&w);
+    assert!(braked.iter().all(|v| v.abs() < 0.05), "braked: {braked:?}");
+    let a0 = w.robot.wheel_angles;
+    let s0 = progress(&w);
+    run(&mut w, &with_wheels([0.0; 12], 1.0), 5.0);
+    let ds = progress(&w) - s0;
+    let r = w.robot.params.wheel_radius;
+    for (i, (a, b)) in w.robot.wheel_angles.iter().zip(a0).enumerate() {
+        let rolled = (a - b) * r;
+        assert!(
+            (rolled - ds).abs() < 0.15 * ds,
+            "w{}: rolled {rolled} m, drove {ds} m",
+            i + 1
+        );
+    }
+}
+
 /// A straight robot dropped into the pipe at any roll tips onto its shell: its wheels stick
 /// out only on their clamping sides, so it rests on its shell and at most two wheels. With
 /// the shell dragging (friction 0.3) and those wheels carrying part of the weight it creeps

@@ -33,6 +33,12 @@ pub struct Robot {
     pub action: [Real; NUM_ACTUATORS],
     /// Accumulated wheel rotation (rad) since reset, w1..w6.
     pub wheel_angles: [Real; NUM_WHEELS],
+    /// Axle angles (rad, wrapped) at the last encoder update: the encoders count the change
+    /// of the axle joints' angles, not the bodies' angular velocities, which the solver
+    /// leaves a little off the motion it integrates (a braked wheel "spun" at 0.2 rad/s).
+    axle_angles: [Real; NUM_WHEELS],
+    /// Wheel spin speeds over the last substep (rad/s).
+    wheel_rates: [Real; NUM_WHEELS],
     /// Servo references (rad, wrapped), in action order.
     pub references: [Real; NUM_ACTUATORS],
 }
@@ -65,6 +71,8 @@ impl Robot {
             modes: DEFAULT_MODES,
             action,
             wheel_angles: [0.0; NUM_WHEELS],
+            axle_angles: [0.0; NUM_WHEELS],
+            wheel_rates: [0.0; NUM_WHEELS],
             references,
         }
     }
@@ -97,9 +105,10 @@ impl Robot {
         actuators::joint_speed(bodies, &self.handles.joints[i])
     }
 
-    /// Spin speed of wheel w(i+1) relative to its module (rad/s), positive drives forward.
-    pub fn wheel_speed(&self, bodies: &RigidBodySet, i: usize) -> Real {
-        actuators::joint_speed(bodies, &self.handles.axles[i])
+    /// Spin speed of wheel w(i+1) relative to its module over the last substep (rad/s),
+    /// positive drives forward.
+    pub fn wheel_speed(&self, i: usize) -> Real {
+        self.wheel_rates[i]
     }
 
     /// Advances the servo references by `dt` and writes them into the motors.
@@ -129,10 +138,14 @@ impl Robot {
         }
     }
 
-    /// Integrates the wheel encoders over a substep of `dt` seconds.
+    /// Updates the wheel encoders after a substep of `dt` seconds.
     pub fn integrate_encoders(&mut self, bodies: &RigidBodySet, dt: Real) {
         for w in 0..NUM_WHEELS {
-            self.wheel_angles[w] += self.wheel_speed(bodies, w) * dt;
+            let q = actuators::joint_angle(bodies, &self.handles.axles[w]);
+            let turned = actuators::wrap_angle(q - self.axle_angles[w]);
+            self.axle_angles[w] = q;
+            self.wheel_angles[w] += turned;
+            self.wheel_rates[w] = turned / dt;
         }
     }
 

@@ -42,5 +42,5 @@ pub fn joint_speeds(world: &World) -> [Real; NUM_JOINTS] {
 
 /// Wheel spin speeds w1..w6 (rad/s), positive drives forward.
 pub fn wheel_speeds(world: &World) -> [Real; NUM_WHEELS] {
-    std::array::from_fn(|w| world.robot.wheel_speed(&world.physics.bodies, w))
+    std::array::from_fn(|w| world.robot.wheel_speed(w))
 }

@@ -19,6 +19,7 @@ use super::{
 };
 use crate::policy::{Command, Context, Policy, PolicyError};
 use crate::skill::Skill;
+use rapier3d::math::Real;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Phase {
@@ -41,6 +42,8 @@ struct State {
     last_step: u32,
     phase: Phase,
     steps: u32,
+    /// J3 when the skill started, held while the rear opens.
+    hold_j3: Real,
 }
 
 impl ExitTurn {
@@ -57,6 +60,7 @@ impl ExitTurn {
                     Phase::ClampRear
                 },
                 steps: 0,
+                hold_j3: s.joints[2],
             },
         }
     }
@@ -112,7 +116,7 @@ impl Policy for ExitTurn {
             a[7] = j.bend(inner_hold);
         }
         a[8] = match st.phase {
-            Phase::OpenRear => j.rotation(q[2]),
+            Phase::OpenRear => j.rotation(st.hold_j3),
             _ => j.rotation(0.0),
         };
         if matches!(st.phase, Phase::OpenRear | Phase::AlignRear) {

@@ -1,8 +1,7 @@
 //! `pirate`: the PIRATE-HRL command-line tool.
 
-mod cli;
-
 use clap::Parser;
+use pirate_server::cli;
 
 fn main() -> std::process::ExitCode {
     let args = cli::Cli::parse();

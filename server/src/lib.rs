@@ -1,0 +1,4 @@
+//! `pirate-server`: the `pirate` command line, and the HTTP/WebSocket server that runs
+//! simulation sessions for browsers, agents and the human-vs-HRL study.
+
+pub mod cli;

@@ -8,7 +8,7 @@
 //! the scripted master with the other two skills scripted.
 
 use crate::baselines::{NaiveDrive, RandomPolicy};
-use crate::executor::Hierarchical;
+use crate::executor::{Hierarchical, SkillSet};
 use crate::onnx::{self, Discovered, ModelCard, OnnxError, Role, SkillSource};
 use crate::policy::{Policy, PolicyError};
 use crate::skill::Skill;
@@ -35,6 +35,12 @@ pub enum RegistryError {
         /// Every registered name.
         known: Vec<String>,
     },
+    /// The agent is not hierarchical, so it has no skills a human master could pick from.
+    #[error("agent `{name}` is not hierarchical: it has no skills to pick from")]
+    NotHierarchical {
+        /// The agent's name.
+        name: String,
+    },
     /// The agent exists but could not be built (e.g. its model failed to load).
     #[error("agent `{name}`: {source}")]
     Build {
@@ -52,15 +58,21 @@ pub struct AgentInfo {
     pub name: String,
     /// One line saying what the agent does.
     pub description: String,
+    /// Whether it runs skills under a master, so a human can be the master instead.
+    pub hierarchical: bool,
 }
 
 /// Builds a fresh instance of one agent.
 type Constructor = Box<dyn Fn() -> Result<Box<dyn Policy>, PolicyError>>;
 
+/// Builds a fresh set of a hierarchical agent's skills.
+type SkillsConstructor = Box<dyn Fn() -> Result<SkillSet, PolicyError>>;
+
 /// One row of the catalogue.
 struct Entry {
     info: AgentInfo,
     make: Constructor,
+    skills: Option<SkillsConstructor>,
 }
 
 impl Entry {
@@ -73,9 +85,18 @@ impl Entry {
             info: AgentInfo {
                 name: name.to_string(),
                 description: description.to_string(),
+                hierarchical: false,
             },
             make: Box::new(make),
+            skills: None,
         }
+    }
+
+    /// The entry with the skills its master runs, for a human master.
+    fn with_skills(mut self, skills: impl Fn() -> Result<SkillSet, PolicyError> + 'static) -> Self {
+        self.info.hierarchical = true;
+        self.skills = Some(Box::new(skills));
+        self
     }
 }
 
@@ -87,7 +108,8 @@ fn builtins() -> Vec<Entry> {
             "rule-based master over the scripted Clamp Drive, Enter Turn and Exit Turn experts \
              (privileged state)",
             || Ok(Box::new(crate::scripted::agent())),
-        ),
+        )
+        .with_skills(|| Ok(Skill::ALL.map(crate::scripted::skill))),
         Entry::new(
             "naive-drive",
             "clamps both Vs and drives all wheels forward, never turns",
@@ -123,9 +145,37 @@ fn model_entry(d: Discovered, dir: PathBuf) -> Entry {
     );
     let name = card.name.clone();
     let card_path = d.card_path;
-    Entry::new(&name, &description, move || {
+    let hierarchical = card.role != Role::Flat;
+    let (skills_card, skills_path, skills_dir) = (card.clone(), card_path.clone(), dir.clone());
+    let entry = Entry::new(&name, &description, move || {
         build_model_agent(&card, &card_path, &dir).map_err(|e| PolicyError::Other(e.to_string()))
-    })
+    });
+    if hierarchical {
+        entry.with_skills(move || {
+            model_skills(&skills_card, &skills_path, &skills_dir)
+                .map_err(|e| PolicyError::Other(e.to_string()))
+        })
+    } else {
+        entry
+    }
+}
+
+/// The skills a `master` or `skill` card runs: a master's from its `skills` map, a skill
+/// card's in its slot with the other two scripted.
+fn model_skills(card: &ModelCard, card_path: &Path, dir: &Path) -> Result<SkillSet, OnnxError> {
+    match card.role {
+        Role::Master => skill_set(|s| match card.skill_source(s) {
+            Some(SkillSource::Card(name)) => onnx::load_policy(dir.join(format!("{name}.json"))),
+            _ => Ok(crate::scripted::skill(s)),
+        }),
+        _ => skill_set(|s| {
+            if Some(s) == card.skill {
+                onnx::load_policy(card_path)
+            } else {
+                Ok(crate::scripted::skill(s))
+            }
+        }),
+    }
 }
 
 /// Builds the agent a card describes, loading every model it needs.
@@ -136,29 +186,14 @@ fn build_model_agent(
 ) -> Result<Box<dyn Policy>, OnnxError> {
     match card.role {
         Role::Flat => onnx::load_policy(card_path),
-        Role::Master => {
-            let master = onnx::load_master(card_path)?;
-            let skills = skill_set(|s| match card.skill_source(s) {
-                Some(SkillSource::Card(name)) => {
-                    onnx::load_policy(dir.join(format!("{name}.json")))
-                }
-                _ => Ok(crate::scripted::skill(s)),
-            })?;
-            Ok(Box::new(Hierarchical::new(master, skills)))
-        }
-        Role::Skill => {
-            let skills = skill_set(|s| {
-                if Some(s) == card.skill {
-                    onnx::load_policy(card_path)
-                } else {
-                    Ok(crate::scripted::skill(s))
-                }
-            })?;
-            Ok(Box::new(Hierarchical::new(
-                Box::new(crate::scripted::ScriptedMaster::default()),
-                skills,
-            )))
-        }
+        Role::Master => Ok(Box::new(Hierarchical::new(
+            onnx::load_master(card_path)?,
+            model_skills(card, card_path, dir)?,
+        ))),
+        Role::Skill => Ok(Box::new(Hierarchical::new(
+            Box::new(crate::scripted::ScriptedMaster::default()),
+            model_skills(card, card_path, dir)?,
+        ))),
     }
 }
 
@@ -201,6 +236,32 @@ fn agent_in(name: &str, dir: &Path) -> Result<Box<dyn Policy>, RegistryError> {
             known: entries.into_iter().map(|e| e.info.name).collect(),
         }),
     }
+}
+
+/// Fresh skills of the hierarchical agent called `name`, for a human master to pick from.
+pub fn skills(name: &str) -> Result<SkillSet, RegistryError> {
+    skills_in(name, &models_dir())
+}
+
+/// [`skills`] with the models of `dir`.
+fn skills_in(name: &str, dir: &Path) -> Result<SkillSet, RegistryError> {
+    let entries = catalogue(dir);
+    let Some(e) = entries.iter().find(|e| e.info.name == name) else {
+        return Err(RegistryError::UnknownAgent {
+            name: name.to_string(),
+            known: entries.into_iter().map(|e| e.info.name).collect(),
+        });
+    };
+    let make = e
+        .skills
+        .as_ref()
+        .ok_or_else(|| RegistryError::NotHierarchical {
+            name: name.to_string(),
+        })?;
+    make().map_err(|source| RegistryError::Build {
+        name: name.to_string(),
+        source,
+    })
 }
 
 /// The names of every registered agent, in listing order.
@@ -285,6 +346,23 @@ mod tests {
                 .unwrap();
             assert!(cmd.action.iter().all(|a| a.is_finite()), "{n}: {cmd:?}");
         }
+        assert!(skills_in("tiny-master", dir.path()).is_ok());
+        assert!(skills_in("tiny-exit", dir.path()).is_ok());
+        let flat_skills = skills_in("tiny-flat", dir.path())
+            .err()
+            .map(|e| e.to_string());
+        assert!(
+            flat_skills
+                .as_deref()
+                .is_some_and(|e| e.contains("not hierarchical")),
+            "{flat_skills:?}"
+        );
+        assert!(listed
+            .iter()
+            .any(|a| a.name == "tiny-master" && a.hierarchical));
+        assert!(listed
+            .iter()
+            .any(|a| a.name == "tiny-flat" && !a.hierarchical));
         let err = agent_in("no-model", dir.path())
             .err()
             .map(|e| e.to_string())
@@ -302,6 +380,11 @@ mod tests {
             assert!(agent(n).is_ok(), "{n} does not build");
         }
         assert!(list().iter().all(|a| !a.description.is_empty()));
+        assert!(skills("scripted").is_ok());
+        assert!(list()
+            .iter()
+            .any(|a| a.name == "scripted" && a.hierarchical));
+        assert!(skills("naive-drive").is_err());
     }
 
     #[test]

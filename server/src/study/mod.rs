@@ -1,0 +1,14 @@
+//! The human-vs-agent study's database: every finished episode of every session is recorded
+//! as a *trial* (who drove which controller on which scenario and seed, how far it got, how
+//! long it took), kept in a SQLite file, listed with filters, and aggregated into per-scenario
+//! results that can be exported as CSV.
+//!
+//! - [`NewTrial`], [`Trial`], [`TrialFilter`]: what a trial is, the checks it must pass to be
+//!   stored, and how trials are selected;
+//! - [`ScenarioResults`], [`results_csv`]: the aggregated results, and their CSV export.
+
+mod results;
+mod trial;
+
+pub use results::{results_csv, ControllerResults, ScenarioResults, RESULTS_CSV_HEADER};
+pub use trial::{InvalidTrial, NewTrial, Trial, TrialFilter, MODES};

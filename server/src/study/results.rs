@@ -1,0 +1,140 @@
+//! The study's results: per scenario, how each controller did over its trials, and the CSV
+//! export of that table.
+
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+
+/// How one controller did on one scenario, over every trial recorded for the pair.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct ControllerResults {
+    /// `human` or an agent's registry name.
+    pub controller: String,
+    /// Trials recorded.
+    pub trials: u32,
+    /// Trials that reached the goal.
+    pub successes: u32,
+    /// `successes / trials`, from 0 to 1.
+    pub success_rate: f64,
+    /// The longest distance travelled in one trial, in metres.
+    pub best_distance_m: f64,
+    /// The mean distance travelled, in metres.
+    pub mean_distance_m: f64,
+    /// The mean simulated time of a trial, in seconds.
+    pub mean_sim_s: f64,
+}
+
+/// The results on one scenario: its controllers, best first (highest success rate, then
+/// longest mean distance, then by name).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct ScenarioResults {
+    /// The scenario's name.
+    pub scenario: String,
+    /// Each controller that has trials on the scenario, best first.
+    pub controllers: Vec<ControllerResults>,
+}
+
+/// The header line of [`results_csv`].
+pub const RESULTS_CSV_HEADER: &str =
+    "scenario,controller,trials,successes,success_rate,best_distance_m,mean_distance_m,mean_sim_s";
+
+/// The results as CSV (RFC 4180): the [`RESULTS_CSV_HEADER`] line, then one row per scenario
+/// and controller in the order given; lines end with CRLF, fields holding a comma, a quote or
+/// a line break are quoted, and the real numbers have three decimals.
+pub fn results_csv(results: &[ScenarioResults]) -> String {
+    let mut out = String::new();
+    out.push_str(RESULTS_CSV_HEADER);
+    out.push_str("\r\n");
+    for scenario in results {
+        for c in &scenario.controllers {
+            // Writing into a String cannot fail.
+            let _ = write!(
+                out,
+                "{},{},{},{},{},{},{},{}\r\n",
+                csv_field(&scenario.scenario),
+                csv_field(&c.controller),
+                c.trials,
+                c.successes,
+                decimal3(c.success_rate),
+                decimal3(c.best_distance_m),
+                decimal3(c.mean_distance_m),
+                decimal3(c.mean_sim_s),
+            );
+        }
+    }
+    out
+}
+
+/// A text field, quoted (with inner quotes doubled) when it holds a comma, a quote or a line
+/// break.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_owned()
+    }
+}
+
+/// A real number with three decimals; negative zero is written as `0.000`.
+fn decimal3(x: f64) -> String {
+    // Adding positive zero turns -0.0 into 0.0 and leaves every other value unchanged.
+    format!("{:.3}", x + 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn controller(
+        name: &str,
+        trials: u32,
+        successes: u32,
+        best: f64,
+        mean: f64,
+        sim: f64,
+    ) -> ControllerResults {
+        ControllerResults {
+            controller: name.to_owned(),
+            trials,
+            successes,
+            success_rate: f64::from(successes) / f64::from(trials),
+            best_distance_m: best,
+            mean_distance_m: mean,
+            mean_sim_s: sim,
+        }
+    }
+
+    #[test]
+    fn csv_has_the_header_and_one_row_per_controller() {
+        let results = vec![
+            ScenarioResults {
+                scenario: "eval-5-junction".to_owned(),
+                controllers: vec![
+                    controller("scripted", 3, 2, 12.5, 10.0, 41.25),
+                    controller("human, alice", 3, 1, 9.0, 6.0 + 1.0 / 3.0, 50.0),
+                ],
+            },
+            ScenarioResults {
+                scenario: "straight \"short\"".to_owned(),
+                controllers: vec![controller("naive-drive", 1, 0, 0.0, -0.0, 2.0)],
+            },
+        ];
+        let expected = "scenario,controller,trials,successes,success_rate,best_distance_m,mean_distance_m,mean_sim_s\r\n\
+            eval-5-junction,scripted,3,2,0.667,12.500,10.000,41.250\r\n\
+            eval-5-junction,\"human, alice\",3,1,0.333,9.000,6.333,50.000\r\n\
+            \"straight \"\"short\"\"\",naive-drive,1,0,0.000,0.000,0.000,2.000\r\n";
+        assert_eq!(results_csv(&results), expected);
+    }
+
+    #[test]
+    fn csv_of_no_results_is_the_header_alone() {
+        assert_eq!(results_csv(&[]), format!("{RESULTS_CSV_HEADER}\r\n"));
+    }
+
+    #[test]
+    fn csv_quotes_line_breaks() {
+        assert_eq!(csv_field("a\nb"), "\"a\nb\"");
+        assert_eq!(csv_field("a\rb"), "\"a\rb\"");
+        assert_eq!(csv_field("plain-name_1"), "plain-name_1");
+        assert_eq!(csv_field(""), "");
+    }
+}

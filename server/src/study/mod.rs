@@ -5,10 +5,13 @@
 //!
 //! - [`NewTrial`], [`Trial`], [`TrialFilter`]: what a trial is, the checks it must pass to be
 //!   stored, and how trials are selected;
+//! - [`StudyDb`]: the file, its schema versions, recording and querying;
 //! - [`ScenarioResults`], [`results_csv`]: the aggregated results, and their CSV export.
 
+mod db;
 mod results;
 mod trial;
 
+pub use db::{StudyDb, StudyError, SCHEMA_VERSION};
 pub use results::{results_csv, ControllerResults, ScenarioResults, RESULTS_CSV_HEADER};
 pub use trial::{InvalidTrial, NewTrial, Trial, TrialFilter, MODES};

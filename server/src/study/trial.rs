@@ -57,7 +57,7 @@ pub struct Trial {
     pub data: NewTrial,
 }
 
-/// Which trials the study database returns: every field that is set
+/// Which trials [`StudyDb::trials`](super::StudyDb::trials) returns: every field that is set
 /// must match exactly; `limit` caps how many of the newest are returned.
 ///
 /// Every field may be omitted when deserialized, so it can be read from a query string.

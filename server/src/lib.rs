@@ -2,3 +2,4 @@
 //! simulation sessions for browsers, agents and the human-vs-HRL study.
 
 pub mod cli;
+pub mod protocol;

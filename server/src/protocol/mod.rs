@@ -6,6 +6,9 @@
 //! | file | what |
 //! |---|---|
 //! | [`client`] | inbound WebSocket messages and [`parse_client_message`] |
+//! | [`server`] | outbound WebSocket messages |
+//! | [`scene`] | the one-off description of a session's pipe network and robot |
+//! | [`frame`] | the robot's state, streamed at the session's frame rate |
 //! | [`error`] | [`ProtocolError`], with a short machine code and a human message |
 //!
 //! All messages are JSON text. Positions are world coordinates in metres (z up, the pipe
@@ -14,9 +17,15 @@
 
 pub mod client;
 pub mod error;
+pub mod frame;
+pub mod scene;
+pub mod server;
 
 pub use client::{parse_client_message, ClientMessage, ControlCommand};
 pub use error::ProtocolError;
+pub use frame::{DepthImage, Frame, Pose, SessionStatus};
+pub use scene::{DepthSize, RobotGeometry, Scene, SegmentInfo, SegmentKind};
+pub use server::{EventKind, ServerMessage};
 
 /// Largest inbound WebSocket text message accepted (bytes); larger ones are rejected with
 /// code `too_large` before they are parsed.

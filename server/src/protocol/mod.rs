@@ -9,6 +9,7 @@
 //! | [`server`] | outbound WebSocket messages |
 //! | [`scene`] | the one-off description of a session's pipe network and robot |
 //! | [`frame`] | the robot's state, streamed at the session's frame rate |
+//! | [`http`] | HTTP request and response bodies |
 //! | [`error`] | [`ProtocolError`], with a short machine code and a human message |
 //!
 //! All messages are JSON text. Positions are world coordinates in metres (z up, the pipe
@@ -18,12 +19,14 @@
 pub mod client;
 pub mod error;
 pub mod frame;
+pub mod http;
 pub mod scene;
 pub mod server;
 
 pub use client::{parse_client_message, ClientMessage, ControlCommand};
 pub use error::ProtocolError;
 pub use frame::{DepthImage, Frame, Pose, SessionStatus};
+pub use http::{AgentEntry, ApiError, CreateSession, Health, Mode, ScenarioEntry, SessionInfo};
 pub use scene::{DepthSize, RobotGeometry, Scene, SegmentInfo, SegmentKind};
 pub use server::{EventKind, ServerMessage};
 

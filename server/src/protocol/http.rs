@@ -1,0 +1,436 @@
+//! HTTP request and response bodies of the `/api` routes.
+
+use super::error::{check_speed, ProtocolError};
+use super::frame::SessionStatus;
+use super::{DEFAULT_FRAME_HZ, MAX_BODY_BYTES, MAX_FRAME_HZ, MAX_NAME_CHARS, MAX_OPERATOR_CHARS};
+use pirate_policies::registry::AgentInfo;
+use pirate_sim::scenario::{bundled_names, Scenario};
+use serde::{Deserialize, Serialize};
+
+/// What a session is for.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Free driving and watching: nothing is recorded as a study trial.
+    #[default]
+    Free,
+    /// A study trial: every episode is recorded with its operator.
+    Study,
+}
+
+/// Body of `POST /api/sessions`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CreateSession {
+    /// A bundled scenario's name (see `GET /api/scenarios`).
+    pub scenario: String,
+    /// Episode seed; the server picks one when absent.
+    #[serde(default)]
+    pub seed: Option<u64>,
+    /// Who drives: `human`, or an agent's name (see `GET /api/agents`).
+    pub controller: String,
+    /// For a hierarchical agent: the human picks the skills (`skill` messages) and the
+    /// agent's skill policies drive.
+    #[serde(default)]
+    pub human_master: bool,
+    /// `free` (default) or `study`.
+    #[serde(default)]
+    pub mode: Mode,
+    /// Simulation speed (× real time), within [0.1, 16]; default 1.
+    #[serde(default = "default_speed")]
+    pub speed: f64,
+    /// Who operates (recorded with study trials), at most 64 characters.
+    #[serde(default)]
+    pub operator: Option<String>,
+    /// Frames per second sent to viewers, within (0, 60]; default 30.
+    #[serde(default)]
+    pub frame_hz: Option<f64>,
+}
+
+fn default_speed() -> f64 {
+    1.0
+}
+
+/// Whether `s` has a control character (newlines, tabs, escapes, …).
+fn has_control(s: &str) -> bool {
+    s.chars().any(char::is_control)
+}
+
+impl CreateSession {
+    /// A request for `scenario` driven by `controller`, with every default.
+    pub fn new(scenario: &str, controller: &str) -> CreateSession {
+        CreateSession {
+            scenario: scenario.to_string(),
+            seed: None,
+            controller: controller.to_string(),
+            human_master: false,
+            mode: Mode::Free,
+            speed: default_speed(),
+            operator: None,
+            frame_hz: None,
+        }
+    }
+
+    /// Parses and validates a request body: at most [`MAX_BODY_BYTES`] (`too_large`), the
+    /// JSON shape (`bad_json`), then [`CreateSession::validate`].
+    pub fn from_json(text: &str) -> Result<CreateSession, ProtocolError> {
+        if text.len() > MAX_BODY_BYTES {
+            return Err(ProtocolError::TooLarge {
+                size: text.len(),
+                limit: MAX_BODY_BYTES,
+            });
+        }
+        let req: CreateSession =
+            serde_json::from_str(text).map_err(|e| ProtocolError::BadJson(e.to_string()))?;
+        req.validate()?;
+        Ok(req)
+    }
+
+    /// Checks the values: the scenario is a bundled scenario's plain name (lowercase
+    /// letters, digits, `-`, `_`: never a path), the controller a non-empty printable name,
+    /// the speed within [0.1, 16], the frame rate within (0, 60], the operator non-blank,
+    /// printable and at most 64 characters. Whether the controller names a known agent is
+    /// up to the agent registry.
+    pub fn validate(&self) -> Result<(), ProtocolError> {
+        let sc = &self.scenario;
+        let plain = !sc.is_empty()
+            && sc.chars().count() <= MAX_NAME_CHARS
+            && sc
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-' || c == '_');
+        if !plain {
+            return Err(ProtocolError::BadScenario(format!(
+                "scenario `{}` is not a scenario name: 1 to {MAX_NAME_CHARS} lowercase \
+                 letters, digits, `-` or `_`",
+                sc.escape_debug()
+            )));
+        }
+        let names = bundled_names();
+        if !names.contains(&sc.as_str()) {
+            return Err(ProtocolError::BadScenario(format!(
+                "unknown scenario `{sc}`; bundled scenarios: {}",
+                names.join(", ")
+            )));
+        }
+        let c = &self.controller;
+        if c.trim().is_empty() || c.chars().count() > MAX_NAME_CHARS || has_control(c) {
+            return Err(ProtocolError::BadController(format!(
+                "controller `{}` must be `human` or an agent's name (1 to {MAX_NAME_CHARS} \
+                 printable characters)",
+                c.escape_debug()
+            )));
+        }
+        check_speed("speed", self.speed)?;
+        if let Some(hz) = self.frame_hz {
+            if !(hz.is_finite() && hz > 0.0 && hz <= MAX_FRAME_HZ) {
+                return Err(ProtocolError::BadFrameHz(format!(
+                    "frame_hz {hz} is outside (0, {MAX_FRAME_HZ}]"
+                )));
+            }
+        }
+        if let Some(op) = &self.operator {
+            let n = op.chars().count();
+            if op.trim().is_empty() || n > MAX_OPERATOR_CHARS || has_control(op) {
+                return Err(ProtocolError::BadOperator(format!(
+                    "operator has {n} characters; it must be 1 to {MAX_OPERATOR_CHARS} \
+                     printable characters, not all blank (leave it out for none)"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The frame rate asked for, or [`DEFAULT_FRAME_HZ`].
+    pub fn frame_hz_or_default(&self) -> f64 {
+        self.frame_hz.unwrap_or(DEFAULT_FRAME_HZ)
+    }
+}
+
+/// A session as listed by `GET /api/sessions` and returned by the session routes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SessionInfo {
+    /// The session's id (used in `/api/sessions/{id}`).
+    pub id: String,
+    /// The scenario's name.
+    pub scenario: String,
+    /// The current episode's seed.
+    pub seed: u64,
+    /// `human` or the agent's name.
+    pub controller: String,
+    /// Whether a human picks the skills of the hierarchical agent.
+    pub human_master: bool,
+    /// `free` or `study`.
+    pub mode: Mode,
+    /// Simulation speed (× real time).
+    pub speed: f64,
+    /// Who operates, if given.
+    pub operator: Option<String>,
+    /// `running`, `paused` or `ended`.
+    pub status: SessionStatus,
+    /// Control steps of the current episode.
+    pub steps: u32,
+    /// Simulated time of the current episode (s).
+    pub sim_time_s: f32,
+    /// Progress of the current episode: the front module's arclength (m).
+    pub progress_m: f32,
+    /// Episodes started in the session (the current one included).
+    pub episodes: u32,
+    /// WebSocket viewers connected.
+    pub viewers: u32,
+    /// When the session was created (ms since the Unix epoch).
+    pub created_at_ms: i64,
+}
+
+/// [`ApiError::code`] of a request without a valid token from a non-loopback client (401).
+pub const CODE_UNAUTHORIZED: &str = "unauthorized";
+/// [`ApiError::code`] of an unknown route, session or recording (404).
+pub const CODE_NOT_FOUND: &str = "not_found";
+/// [`ApiError::code`] of a `controller` that is neither `human` nor a known agent (400).
+pub const CODE_UNKNOWN_AGENT: &str = "unknown_agent";
+/// [`ApiError::code`] of a request the session's state does not allow, such as `step` on a
+/// running session or `human_master` for an agent that has no skills (409).
+pub const CODE_CONFLICT: &str = "conflict";
+/// [`ApiError::code`] of a failure inside the server (500).
+pub const CODE_INTERNAL: &str = "internal";
+
+/// The body of every HTTP error response.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ApiError {
+    /// What went wrong, for people.
+    pub error: String,
+    /// Machine code: a [`ProtocolError::code`], or one of [`CODE_UNAUTHORIZED`],
+    /// [`CODE_NOT_FOUND`], [`CODE_UNKNOWN_AGENT`], [`CODE_CONFLICT`], [`CODE_INTERNAL`].
+    pub code: String,
+}
+
+impl ApiError {
+    /// An error with machine code `code` and message `error`.
+    pub fn new(code: &str, error: impl Into<String>) -> ApiError {
+        ApiError {
+            error: error.into(),
+            code: code.to_string(),
+        }
+    }
+}
+
+impl From<&ProtocolError> for ApiError {
+    fn from(err: &ProtocolError) -> Self {
+        ApiError::new(err.code(), err.message())
+    }
+}
+
+impl From<ProtocolError> for ApiError {
+    fn from(err: ProtocolError) -> Self {
+        ApiError::from(&err)
+    }
+}
+
+/// Body of `GET /api/health`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Health {
+    /// Always `ok`.
+    pub status: String,
+    /// The server's version (the crate version).
+    pub version: String,
+}
+
+impl Health {
+    /// The health report of this build.
+    pub fn ok() -> Health {
+        Health {
+            status: "ok".to_string(),
+            version: env!("CARGO_PKG_VERSION").to_string(),
+        }
+    }
+}
+
+/// One entry of `GET /api/agents`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct AgentEntry {
+    /// The name `controller` takes.
+    pub name: String,
+    /// One line saying what the agent does.
+    pub description: String,
+}
+
+impl From<&AgentInfo> for AgentEntry {
+    fn from(info: &AgentInfo) -> Self {
+        AgentEntry {
+            name: info.name.clone(),
+            description: info.description.clone(),
+        }
+    }
+}
+
+/// One entry of `GET /api/scenarios`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ScenarioEntry {
+    /// The name `scenario` takes.
+    pub name: String,
+    /// What the scenario is.
+    pub description: String,
+    /// `static` (one network) or `dynamic` (a network drawn per seed).
+    pub kind: String,
+    /// One line on the network: length and bends, or the generator's ranges.
+    pub summary: String,
+}
+
+impl From<&Scenario> for ScenarioEntry {
+    fn from(sc: &Scenario) -> Self {
+        ScenarioEntry {
+            name: sc.name.clone(),
+            description: sc.description.clone(),
+            kind: sc.kind_name().to_string(),
+            summary: sc.summary(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn code(req: &CreateSession) -> &'static str {
+        req.validate().unwrap_err().code()
+    }
+
+    #[test]
+    fn a_minimal_request_takes_every_default() {
+        let req =
+            CreateSession::from_json(r#"{"scenario":"bend-1d","controller":"human"}"#).unwrap();
+        assert_eq!(req, CreateSession::new("bend-1d", "human"));
+        assert_eq!(req.speed, 1.0);
+        assert_eq!(req.mode, Mode::Free);
+        assert_eq!(req.frame_hz_or_default(), DEFAULT_FRAME_HZ);
+        let full = r#"{"scenario":"eval-5-junction","seed":3,"controller":"scripted",
+            "human_master":true,"mode":"study","speed":16,"operator":"Ana","frame_hz":60}"#;
+        let req = CreateSession::from_json(full).unwrap();
+        assert_eq!(
+            (req.seed, req.mode, req.speed),
+            (Some(3), Mode::Study, 16.0)
+        );
+        assert_eq!(req.frame_hz_or_default(), 60.0);
+    }
+
+    #[test]
+    fn scenarios_must_be_plain_bundled_names() {
+        for bad in [
+            "",
+            "../bend-1d",
+            "bend-1d.toml",
+            "/etc/passwd",
+            "Bend-1d",
+            "bend 1d",
+        ] {
+            let req = CreateSession::new(bad, "human");
+            assert_eq!(code(&req), "bad_scenario", "{bad:?}");
+        }
+        let err = CreateSession::new("no-such-pipe", "human")
+            .validate()
+            .unwrap_err();
+        assert!(err.to_string().contains("bend-1d"), "{err}");
+        assert_eq!(
+            code(&CreateSession::new(&"a".repeat(65), "human")),
+            "bad_scenario"
+        );
+    }
+
+    #[test]
+    fn names_speeds_and_rates_are_checked() {
+        let ok = CreateSession::new("bend-1d", "naive-drive");
+        ok.validate().unwrap();
+        for c in ["", "  ", "a\nb", &"x".repeat(MAX_NAME_CHARS + 1)] {
+            let req = CreateSession {
+                controller: c.to_string(),
+                ..ok.clone()
+            };
+            assert_eq!(code(&req), "bad_controller", "{c:?}");
+        }
+        for (speed, good) in [(0.1, true), (16.0, true), (0.05, false), (17.0, false)] {
+            let req = CreateSession {
+                speed,
+                ..ok.clone()
+            };
+            assert_eq!(req.validate().is_ok(), good, "{speed}");
+        }
+        assert_eq!(
+            code(&CreateSession {
+                speed: f64::NAN,
+                ..ok.clone()
+            }),
+            "bad_speed"
+        );
+        for (hz, good) in [
+            (60.0, true),
+            (0.5, true),
+            (0.0, false),
+            (-1.0, false),
+            (61.0, false),
+        ] {
+            let req = CreateSession {
+                frame_hz: Some(hz),
+                ..ok.clone()
+            };
+            assert_eq!(req.validate().is_ok(), good, "{hz}");
+            if !good {
+                assert_eq!(code(&req), "bad_frame_hz");
+            }
+        }
+        let name = |s: &str| CreateSession {
+            operator: Some(s.to_string()),
+            ..ok.clone()
+        };
+        name(&"é".repeat(MAX_OPERATOR_CHARS)).validate().unwrap();
+        for bad in ["", " ", "tab\there", &"o".repeat(MAX_OPERATOR_CHARS + 1)] {
+            assert_eq!(code(&name(bad)), "bad_operator", "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn bodies_are_strict_and_bounded() {
+        let typo = r#"{"scenario":"bend-1d","controller":"human","sped":2}"#;
+        let err = CreateSession::from_json(typo).unwrap_err();
+        assert_eq!(err.code(), "bad_json");
+        assert!(err.to_string().contains("unknown field `sped`"), "{err}");
+        assert_eq!(
+            CreateSession::from_json(r#"{"scenario":"bend-1d"}"#)
+                .unwrap_err()
+                .code(),
+            "bad_json"
+        );
+        assert_eq!(
+            CreateSession::from_json(r#"{"scenario":"bend-1d","controller":"human","seed":-1}"#)
+                .unwrap_err()
+                .code(),
+            "bad_json"
+        );
+        let big = format!(
+            r#"{{"scenario":"bend-1d","controller":"human","operator":"{}"}}"#,
+            "x".repeat(MAX_BODY_BYTES)
+        );
+        assert_eq!(
+            CreateSession::from_json(&big).unwrap_err().code(),
+            "too_large"
+        );
+    }
+
+    #[test]
+    fn errors_and_entries_convert() {
+        let err = ProtocolError::BadSpeed("speed 20 is outside [0.1, 16]".into());
+        let api = ApiError::from(&err);
+        assert_eq!(api.code, "bad_speed");
+        assert_eq!(api.error, "speed 20 is outside [0.1, 16]");
+        let sc = pirate_sim::scenario::find("bend-1d").unwrap();
+        let entry = ScenarioEntry::from(&sc);
+        assert_eq!(
+            (entry.name.as_str(), entry.kind.as_str()),
+            ("bend-1d", "static")
+        );
+        let agents = pirate_policies::registry::list();
+        let first = AgentEntry::from(&agents[0]);
+        assert_eq!(first.name, agents[0].name);
+        assert_eq!(Health::ok().status, "ok");
+        let json = serde_json::to_string(&Mode::Study).unwrap();
+        assert_eq!(json, r#""study""#);
+    }
+}

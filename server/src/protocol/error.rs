@@ -84,7 +84,7 @@ impl ProtocolError {
     }
 }
 
-/// Checks a speed factor is finite and within [`super::MIN_SPEED`, `super::MAX_SPEED`].
+/// Checks a speed factor is finite and within [MIN_SPEED, MAX_SPEED]; `what` names it.
 pub(crate) fn check_speed(what: &str, factor: f64) -> Result<(), ProtocolError> {
     use super::{MAX_SPEED, MIN_SPEED};
     if factor.is_finite() && (MIN_SPEED..=MAX_SPEED).contains(&factor) {

@@ -1,7 +1,9 @@
 //! The wire protocol between the session server and its clients (browsers, scripts).
 //!
 //! Everything a client sends or receives is defined here, with its validation; the session
-//! runner and the HTTP routes only use these types.
+//! runner and the HTTP routes only use these types. `server/PROTOCOL.md` is the document for
+//! client authors: every JSON example in it is parsed with these types by a test
+//! (`doc_examples`), so the document and the code cannot drift apart.
 //!
 //! | file | what |
 //! |---|---|
@@ -22,6 +24,9 @@ pub mod frame;
 pub mod http;
 pub mod scene;
 pub mod server;
+
+#[cfg(test)]
+mod doc_examples;
 
 pub use client::{parse_client_message, ClientMessage, ControlCommand};
 pub use error::ProtocolError;

@@ -2,4 +2,5 @@
 //! simulation sessions for browsers, agents and the human-vs-HRL study.
 
 pub mod cli;
+pub mod protocol;
 pub mod study;

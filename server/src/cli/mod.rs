@@ -2,7 +2,9 @@
 
 pub mod bench;
 pub mod eval;
+pub mod loadtest;
 pub mod scenario;
+pub mod serve;
 
 use clap::{Parser, Subcommand};
 
@@ -10,9 +12,9 @@ use clap::{Parser, Subcommand};
 #[derive(Parser, Debug)]
 #[command(name = "pirate", version, about)]
 pub struct Cli {
-    /// What to do.
+    /// What to do (default: `serve` with its defaults).
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
 }
 
 /// The subcommands of `pirate`.
@@ -25,13 +27,20 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Run an agent on a scenario for seeded episodes; report distance and success rate.
     Eval(eval::EvalArgs),
+    /// Serve the API, the WebSocket sessions, the study database and the browser UI.
+    Serve(serve::ServeArgs),
+    /// Benchmark the server: N agent sessions with M viewers each on loopback.
+    Loadtest(loadtest::LoadTestArgs),
 }
 
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Scenario(cmd) => scenario::run(cmd),
-        Command::Bench(args) => bench::run(args),
-        Command::Eval(args) => eval::run(args),
+        Some(Command::Scenario(cmd)) => scenario::run(cmd),
+        Some(Command::Bench(args)) => bench::run(args),
+        Some(Command::Eval(args)) => eval::run(args),
+        Some(Command::Serve(args)) => serve::run(args),
+        Some(Command::Loadtest(args)) => loadtest::run(args),
+        None => serve::run(serve::ServeArgs::default()),
     }
 }

@@ -251,6 +251,9 @@ pub struct AgentEntry {
     pub name: String,
     /// One line saying what the agent does.
     pub description: String,
+    /// Whether it runs skills under a master, so a session can have a human master.
+    #[serde(default)]
+    pub hierarchical: bool,
 }
 
 impl From<&AgentInfo> for AgentEntry {
@@ -258,6 +261,7 @@ impl From<&AgentInfo> for AgentEntry {
         AgentEntry {
             name: info.name.clone(),
             description: info.description.clone(),
+            hierarchical: info.hierarchical,
         }
     }
 }

@@ -31,7 +31,10 @@ mod doc_examples;
 pub use client::{parse_client_message, ClientMessage, ControlCommand};
 pub use error::ProtocolError;
 pub use frame::{DepthImage, Frame, Pose, SessionStatus};
-pub use http::{AgentEntry, ApiError, CreateSession, Health, Mode, ScenarioEntry, SessionInfo};
+pub use http::{
+    AgentEntry, ApiError, CreateSession, Health, Mode, ScenarioEntry, SessionInfo, CODE_CONFLICT,
+    CODE_INTERNAL, CODE_NOT_FOUND, CODE_UNAUTHORIZED, CODE_UNKNOWN_AGENT,
+};
 pub use scene::{DepthSize, RobotGeometry, Scene, SegmentInfo, SegmentKind};
 pub use server::{EventKind, ServerMessage};
 

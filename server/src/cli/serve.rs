@@ -1,0 +1,123 @@
+//! `pirate serve` (and plain `pirate`): the HTTP/WebSocket server with the bundled scenarios
+//! and models, the study database and the browser UI.
+
+use crate::app::{self, ServerConfig};
+use crate::session::ManagerConfig;
+use clap::Args;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// Options of `pirate serve`.
+#[derive(Args, Debug, Clone)]
+pub struct ServeArgs {
+    /// Address to listen on; anything but loopback needs --token.
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    pub addr: SocketAddr,
+    /// SQLite file of the study database (created on first start).
+    #[arg(long)]
+    pub db: Option<PathBuf>,
+    /// Token that clients must send to create, change or drive sessions.
+    #[arg(long, env = "PIRATE_TOKEN")]
+    pub token: Option<String>,
+    /// Most sessions running at once.
+    #[arg(long, default_value_t = 16)]
+    pub max_sessions: usize,
+    /// Seconds after which a session with no viewer and no command is ended.
+    #[arg(long, default_value_t = 600)]
+    pub idle_timeout_s: u64,
+    /// Directory of the browser UI.
+    #[arg(long)]
+    pub web_dir: Option<PathBuf>,
+}
+
+impl Default for ServeArgs {
+    fn default() -> Self {
+        Self {
+            addr: "127.0.0.1:8080".parse().expect("a valid default address"),
+            db: None,
+            token: std::env::var("PIRATE_TOKEN").ok(),
+            max_sessions: 16,
+            idle_timeout_s: 600,
+            web_dir: None,
+        }
+    }
+}
+
+/// The data directory: `$PIRATE_DATA_DIR`, else `$XDG_DATA_HOME/pirate-hrl`, else
+/// `~/.local/share/pirate-hrl`, else `./pirate-data`.
+pub fn data_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("PIRATE_DATA_DIR") {
+        return PathBuf::from(d);
+    }
+    if let Some(d) = std::env::var_os("XDG_DATA_HOME") {
+        return PathBuf::from(d).join("pirate-hrl");
+    }
+    if let Some(h) = std::env::var_os("HOME") {
+        return PathBuf::from(h).join(".local/share/pirate-hrl");
+    }
+    PathBuf::from("pirate-data")
+}
+
+/// The UI directory of this source tree.
+fn default_web_dir() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../web"))
+}
+
+impl ServeArgs {
+    /// The server configuration these options describe.
+    pub fn config(&self) -> ServerConfig {
+        ServerConfig {
+            addr: self.addr,
+            db: self
+                .db
+                .clone()
+                .unwrap_or_else(|| data_dir().join("study.sqlite")),
+            token: self.token.clone(),
+            sessions: ManagerConfig {
+                max_sessions: self.max_sessions,
+                idle_timeout: Duration::from_secs(self.idle_timeout_s),
+            },
+            web_dir: self.web_dir.clone().unwrap_or_else(default_web_dir),
+        }
+    }
+}
+
+/// Runs the server until Ctrl-C or SIGTERM.
+pub fn run(args: ServeArgs) -> anyhow::Result<()> {
+    let runtime = tokio::runtime::Runtime::new()?;
+    runtime.block_on(async move {
+        let running = app::start(args.config()).await?;
+        println!("pirate: serving on http://{}", running.addr);
+        let manager = running.manager.clone();
+        tokio::select! {
+            r = running.task => { r??; }
+            _ = shutdown_signal() => { tracing::info!("shutting down"); }
+        }
+        manager.stop_all();
+        Ok(())
+    })
+}
+
+async fn shutdown_signal() {
+    let ctrl_c = tokio::signal::ctrl_c();
+    #[cfg(unix)]
+    {
+        let mut term =
+            match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+                Ok(t) => t,
+                Err(_) => {
+                    let _ = ctrl_c.await;
+                    return;
+                }
+            };
+        tokio::select! {
+            _ = ctrl_c => {}
+            _ = term.recv() => {}
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = ctrl_c.await;
+    }
+}

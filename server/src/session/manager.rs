@@ -1,0 +1,319 @@
+//! The sessions of a server: creating them (each on its own thread), finding, listing and
+//! ending them, a limit on how many run at once, and expiry of idle ones.
+
+use super::controller::Controller;
+use super::runner::{self, now_ms, SessionCommand, SessionSpec, Shared};
+use crate::protocol::{CreateSession, Scene, SessionInfo, SessionStatus};
+use crate::study::StudyDb;
+use pirate_sim::env::layout::StateSet;
+use pirate_sim::env::{Env, EnvConfig};
+use pirate_sim::scenario;
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+use std::sync::mpsc::{self, Sender};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Limits of a session manager.
+#[derive(Clone, Debug)]
+pub struct ManagerConfig {
+    /// Most sessions running at once.
+    pub max_sessions: usize,
+    /// A session without viewers and without commands for this long is ended.
+    pub idle_timeout: Duration,
+}
+
+impl Default for ManagerConfig {
+    fn default() -> Self {
+        Self {
+            max_sessions: 16,
+            idle_timeout: Duration::from_secs(600),
+        }
+    }
+}
+
+/// Why a session could not be created.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum CreateError {
+    /// The request is malformed or names something unknown; `code` is the API error code.
+    #[error("{message}")]
+    Invalid {
+        /// The API error code (`bad_scenario`, `unknown_agent`, …).
+        code: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// The server runs as many sessions as it may.
+    #[error("the server already runs {0} sessions, its limit; end one first")]
+    Full(usize),
+}
+
+/// One running session.
+pub struct Session {
+    /// What the session is.
+    pub spec: SessionSpec,
+    /// Frame rate its viewers get (Hz).
+    pub frame_hz: f64,
+    /// State shared with its thread.
+    pub shared: Arc<Shared>,
+    commands: Mutex<Sender<SessionCommand>>,
+    /// Connected viewers.
+    pub viewers: AtomicU32,
+    /// Viewer currently holding control (0: nobody).
+    controller_holder: AtomicU64,
+    last_activity: Mutex<Instant>,
+    /// Whether a human sends actions / picks skills in this session.
+    pub takes_actions: bool,
+    /// Whether a human picks skills in this session.
+    pub takes_skills: bool,
+}
+
+impl Session {
+    /// Sends a command to the session thread; false if the thread has ended.
+    pub fn send(&self, cmd: SessionCommand) -> bool {
+        self.touch();
+        self.commands
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .send(cmd)
+            .is_ok()
+    }
+
+    /// The session's summary with its current viewer count.
+    pub fn info(&self) -> SessionInfo {
+        let mut info = self.shared.info();
+        info.viewers = self.viewers.load(Ordering::Relaxed);
+        info
+    }
+
+    /// Marks the session as in use now.
+    pub fn touch(&self) {
+        *self.last_activity.lock().unwrap_or_else(|e| e.into_inner()) = Instant::now();
+    }
+
+    /// Gives control to `viewer` if nobody else holds it; true if `viewer` holds it now.
+    pub fn take_control(&self, viewer: u64) -> bool {
+        match self
+            .controller_holder
+            .compare_exchange(0, viewer, Ordering::SeqCst, Ordering::SeqCst)
+        {
+            Ok(_) => true,
+            Err(holder) => holder == viewer,
+        }
+    }
+
+    /// Releases control if `viewer` holds it.
+    pub fn release_control(&self, viewer: u64) {
+        let _ =
+            self.controller_holder
+                .compare_exchange(viewer, 0, Ordering::SeqCst, Ordering::SeqCst);
+    }
+
+    /// Whether `viewer` holds control.
+    pub fn holds_control(&self, viewer: u64) -> bool {
+        self.controller_holder.load(Ordering::SeqCst) == viewer
+    }
+
+    fn idle_for(&self) -> Duration {
+        self.last_activity
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .elapsed()
+    }
+}
+
+/// All sessions of a server.
+pub struct SessionManager {
+    sessions: Mutex<HashMap<String, Arc<Session>>>,
+    config: ManagerConfig,
+    db: Option<Arc<StudyDb>>,
+    next_id: AtomicU64,
+    next_viewer: AtomicU64,
+}
+
+impl SessionManager {
+    /// A manager recording trials into `db` (if any).
+    pub fn new(config: ManagerConfig, db: Option<Arc<StudyDb>>) -> Self {
+        Self {
+            sessions: Mutex::new(HashMap::new()),
+            config,
+            db,
+            next_id: AtomicU64::new(1),
+            next_viewer: AtomicU64::new(1),
+        }
+    }
+
+    /// A fresh viewer id (never 0).
+    pub fn viewer_id(&self) -> u64 {
+        self.next_viewer.fetch_add(1, Ordering::Relaxed)
+    }
+
+    /// Creates a session and starts its thread.
+    pub fn create(&self, req: &CreateSession) -> Result<Arc<Session>, CreateError> {
+        req.validate().map_err(|e| CreateError::Invalid {
+            code: e.code(),
+            message: e.to_string(),
+        })?;
+        let invalid =
+            |code: &'static str| move |message: String| CreateError::Invalid { code, message };
+        if !scenario::bundled_names().contains(&req.scenario.as_str()) {
+            return Err(invalid("bad_scenario")(format!(
+                "unknown scenario `{}`; bundled: {}",
+                req.scenario,
+                scenario::bundled_names().join(", ")
+            )));
+        }
+        let sc =
+            scenario::find(&req.scenario).map_err(|e| invalid("bad_scenario")(e.to_string()))?;
+        let controller = Controller::build(&req.controller, req.human_master)
+            .map_err(|(code, message)| CreateError::Invalid { code, message })?;
+        {
+            let sessions = self.sessions.lock().unwrap_or_else(|e| e.into_inner());
+            if sessions.len() >= self.config.max_sessions {
+                return Err(CreateError::Full(self.config.max_sessions));
+            }
+        }
+        let config = EnvConfig {
+            state_set: StateSet::Visual,
+            ..EnvConfig::default()
+        };
+        let mut env = Env::new(sc, config).map_err(invalid("internal"))?;
+        let seed = req.seed.unwrap_or_else(|| now_ms() as u64 % 1_000_000);
+        let n = self.next_id.fetch_add(1, Ordering::Relaxed);
+        let id = format!(
+            "s{n}-{:08x}",
+            (now_ms() as u64).wrapping_mul(2654435761) as u32
+        );
+        env.reset(seed);
+        let scene = Scene::from_env(&id, seed, &env);
+        let spec = SessionSpec {
+            id: id.clone(),
+            scenario: req.scenario.clone(),
+            seed,
+            controller: req.controller.clone(),
+            human_master: req.human_master,
+            mode: req.mode,
+            operator: req.operator.clone(),
+        };
+        let info = SessionInfo {
+            id: id.clone(),
+            scenario: req.scenario.clone(),
+            seed,
+            controller: req.controller.clone(),
+            human_master: req.human_master,
+            mode: req.mode,
+            speed: req.speed,
+            operator: req.operator.clone(),
+            status: SessionStatus::Running,
+            steps: 0,
+            sim_time_s: 0.0,
+            progress_m: 0.0,
+            episodes: 0,
+            viewers: 0,
+            created_at_ms: now_ms(),
+        };
+        let shared = Arc::new(Shared::new(info, scene));
+        let (tx, rx) = mpsc::channel();
+        let session = Arc::new(Session {
+            spec: spec.clone(),
+            frame_hz: req.frame_hz.unwrap_or(30.0),
+            shared: shared.clone(),
+            commands: Mutex::new(tx),
+            viewers: AtomicU32::new(0),
+            controller_holder: AtomicU64::new(0),
+            last_activity: Mutex::new(Instant::now()),
+            takes_actions: controller.takes_actions(),
+            takes_skills: controller.takes_skills(),
+        });
+        let db = self.db.clone();
+        let speed = req.speed;
+        std::thread::Builder::new()
+            .name(format!("session-{id}"))
+            .spawn(move || runner::run(spec, env, controller, speed, db, shared, rx))
+            .map_err(|e| invalid("internal")(format!("cannot start the session thread: {e}")))?;
+        let mut sessions = self.sessions.lock().unwrap_or_else(|e| e.into_inner());
+        if sessions.len() >= self.config.max_sessions {
+            session.send(SessionCommand::Stop);
+            return Err(CreateError::Full(self.config.max_sessions));
+        }
+        sessions.insert(id.clone(), session.clone());
+        tracing::info!(session = %id, scenario = %req.scenario, controller = %req.controller, "session created");
+        Ok(session)
+    }
+
+    /// The session with this id.
+    pub fn get(&self, id: &str) -> Option<Arc<Session>> {
+        self.sessions
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .get(id)
+            .cloned()
+    }
+
+    /// Every session's summary, oldest first.
+    pub fn list(&self) -> Vec<SessionInfo> {
+        let mut infos: Vec<SessionInfo> = self
+            .sessions
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .values()
+            .map(|s| s.info())
+            .collect();
+        infos.sort_by_key(|i| (i.created_at_ms, i.id.clone()));
+        infos
+    }
+
+    /// Ends and forgets a session; false if there is none with this id.
+    pub fn remove(&self, id: &str) -> bool {
+        let removed = self
+            .sessions
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .remove(id);
+        match removed {
+            Some(s) => {
+                let _ = s.shared.events.send(crate::protocol::ServerMessage::Event {
+                    event: crate::protocol::EventKind::SessionEnded,
+                    detail: "the session was deleted".into(),
+                });
+                s.send(SessionCommand::Stop);
+                tracing::info!(session = %id, "session ended");
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Ends sessions that have had no viewer and no command for the idle timeout; returns
+    /// their ids.
+    pub fn expire_idle(&self) -> Vec<String> {
+        let idle: Vec<String> = self
+            .sessions
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .values()
+            .filter(|s| {
+                s.viewers.load(Ordering::Relaxed) == 0 && s.idle_for() > self.config.idle_timeout
+            })
+            .map(|s| s.spec.id.clone())
+            .collect();
+        for id in &idle {
+            self.remove(id);
+        }
+        idle
+    }
+
+    /// Ends every session (server shutdown).
+    pub fn stop_all(&self) {
+        let ids: Vec<String> = self
+            .sessions
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .keys()
+            .cloned()
+            .collect();
+        for id in ids {
+            self.remove(&id);
+        }
+    }
+}

@@ -1,0 +1,10 @@
+//! Simulation sessions: each is a scenario, a controller (human or agent) and a mode, running
+//! on its own thread (physics never runs on the async executor).
+
+pub mod controller;
+pub mod manager;
+pub mod runner;
+
+pub use controller::{Controller, DEAD_MAN};
+pub use manager::{CreateError, ManagerConfig, Session, SessionManager};
+pub use runner::{SessionCommand, SessionSpec, Shared};

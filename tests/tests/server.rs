@@ -1,0 +1,394 @@
+//! End-to-end tests of the server, as a client sees it: HTTP routes, the WebSocket of a
+//! session, the study database, limits, access and malformed input.
+
+use futures_util::{SinkExt, StreamExt};
+use pirate_server::app::{self, ServerConfig};
+use pirate_server::session::ManagerConfig;
+use serde_json::{json, Value};
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+use tokio_tungstenite::tungstenite::Message;
+
+type Ws =
+    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
+
+/// A scratch directory removed when dropped.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(tag: &str) -> Self {
+        let p = std::env::temp_dir().join(format!(
+            "pirate-server-test-{tag}-{}-{}",
+            std::process::id(),
+            Instant::now().elapsed().as_nanos()
+        ));
+        std::fs::create_dir_all(&p).unwrap();
+        Self(p)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn config(dir: &Scratch, token: Option<&str>, max_sessions: usize) -> ServerConfig {
+    ServerConfig {
+        addr: "127.0.0.1:0".parse().unwrap(),
+        db: dir.0.join("study.sqlite"),
+        token: token.map(str::to_string),
+        sessions: ManagerConfig {
+            max_sessions,
+            idle_timeout: Duration::from_secs(600),
+        },
+        web_dir: dir.0.join("web"),
+    }
+}
+
+async fn start(dir: &Scratch, token: Option<&str>, max_sessions: usize) -> SocketAddr {
+    app::start(config(dir, token, max_sessions))
+        .await
+        .unwrap()
+        .addr
+}
+
+async fn create(addr: SocketAddr, body: Value) -> (u16, Value) {
+    let r = reqwest::Client::new()
+        .post(format!("http://{addr}/api/sessions"))
+        .json(&body)
+        .send()
+        .await
+        .unwrap();
+    let status = r.status().as_u16();
+    (status, r.json().await.unwrap_or(Value::Null))
+}
+
+async fn get(addr: SocketAddr, path: &str) -> Value {
+    reqwest::get(format!("http://{addr}{path}"))
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap()
+}
+
+async fn connect(addr: SocketAddr, id: &str) -> Ws {
+    let (ws, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/api/sessions/{id}/ws"))
+        .await
+        .unwrap();
+    ws
+}
+
+/// The next JSON message of type `kind` (skipping others), within `timeout`.
+async fn next_of(ws: &mut Ws, kind: &str, timeout: Duration) -> Value {
+    let deadline = Instant::now() + timeout;
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let msg = tokio::time::timeout(left, ws.next())
+            .await
+            .unwrap_or_else(|_| panic!("no `{kind}` message within {timeout:?}"))
+            .expect("socket open")
+            .expect("message");
+        if let Message::Text(t) = msg {
+            let v: Value = serde_json::from_str(t.as_str()).unwrap();
+            if v["type"] == kind {
+                return v;
+            }
+        }
+    }
+}
+
+/// The newest frame: reads what is queued on the socket (the client fell behind while the
+/// test slept) for a moment and returns the last frame among it.
+async fn latest_frame(ws: &mut Ws) -> Value {
+    let mut last = next_of(ws, "frame", Duration::from_secs(5)).await;
+    let until = Instant::now() + Duration::from_millis(300);
+    while let Ok(Some(Ok(msg))) =
+        tokio::time::timeout(until.saturating_duration_since(Instant::now()), ws.next()).await
+    {
+        if let Message::Text(t) = msg {
+            let v: Value = serde_json::from_str(t.as_str()).unwrap();
+            if v["type"] == "frame" {
+                last = v;
+            }
+        }
+    }
+    last
+}
+
+async fn send(ws: &mut Ws, v: Value) {
+    ws.send(Message::Text(v.to_string().into())).await.unwrap();
+}
+
+fn drive(wheels: f64) -> Value {
+    let mut a = vec![wheels; 6];
+    a.extend([0.3, 0.3, 0.0, 0.3, 0.3, 0.0]);
+    json!({"type": "action", "action": a})
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_human_session_streams_its_scene_and_frames_and_follows_actions() {
+    let dir = Scratch::new("human");
+    let addr = start(&dir, None, 4).await;
+    assert_eq!(get(addr, "/api/health").await["status"], "ok");
+    let (status, info) = create(
+        addr,
+        json!({"scenario": "straight-2m", "controller": "human", "speed": 2.0}),
+    )
+    .await;
+    assert_eq!(status, 201, "{info}");
+    let id = info["id"].as_str().unwrap().to_string();
+    let mut ws = connect(addr, &id).await;
+    let scene = next_of(&mut ws, "scene", Duration::from_secs(5)).await;
+    assert!(
+        scene["centerline"].as_array().unwrap().len() > 100,
+        "{scene}"
+    );
+    let first = next_of(&mut ws, "frame", Duration::from_secs(5)).await;
+    assert_eq!(first["links"].as_array().unwrap().len(), 6);
+    let p0 = first["progress_m"].as_f64().unwrap();
+
+    send(&mut ws, drive(1.0)).await;
+    let err = next_of(&mut ws, "error", Duration::from_secs(5)).await;
+    assert_eq!(err["code"], "not_in_control", "{err}");
+    send(&mut ws, json!({"type": "take_control"})).await;
+    let granted = next_of(&mut ws, "event", Duration::from_secs(5)).await;
+    assert_eq!(granted["event"], "control_granted", "{granted}");
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(3) {
+        send(&mut ws, drive(1.0)).await;
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let frame = latest_frame(&mut ws).await;
+    let p1 = frame["progress_m"].as_f64().unwrap();
+    assert!(p1 > p0 + 0.2, "driving moved the robot from {p0} to {p1}");
+    assert!(frame["inputs"].as_u64().unwrap() >= 10, "{frame}");
+
+    // Dead-man: no input for well over 0.5 s stops the wheels.
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    let a = latest_frame(&mut ws).await["progress_m"].as_f64().unwrap();
+    tokio::time::sleep(Duration::from_millis(1000)).await;
+    let b = latest_frame(&mut ws).await["progress_m"].as_f64().unwrap();
+    assert!(
+        (b - a).abs() < 0.02,
+        "without input the robot went on from {a} to {b}"
+    );
+
+    let listed = get(addr, "/api/sessions").await;
+    assert_eq!(listed.as_array().unwrap().len(), 1);
+    let deleted = reqwest::Client::new()
+        .delete(format!("http://{addr}/api/sessions/{id}"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(deleted.status().as_u16(), 204);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_agent_session_runs_to_the_end_and_its_trial_is_in_the_results() {
+    let dir = Scratch::new("agent");
+    let addr = start(&dir, None, 4).await;
+    let (status, info) = create(
+        addr,
+        json!({"scenario": "straight-2m", "controller": "naive-drive", "speed": 16.0, "operator": "ci"}),
+    )
+    .await;
+    assert_eq!(status, 201, "{info}");
+    let id = info["id"].as_str().unwrap().to_string();
+    let mut ws = connect(addr, &id).await;
+    let ended = loop {
+        let ev = next_of(&mut ws, "event", Duration::from_secs(60)).await;
+        if ev["event"] == "episode_ended" {
+            break ev;
+        }
+    };
+    assert!(
+        ended["detail"].as_str().unwrap().contains("Success"),
+        "{ended}"
+    );
+    let trials = get(addr, "/api/trials?controller=naive-drive").await;
+    let t = &trials.as_array().unwrap()[0];
+    assert_eq!(t["scenario"], "straight-2m");
+    assert_eq!(t["success"], true);
+    assert!(t["distance_m"].as_f64().unwrap() > 1.9, "{t}");
+    let results = get(addr, "/api/study/results").await;
+    let s = results
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["scenario"] == "straight-2m")
+        .expect("straight-2m in the results");
+    assert_eq!(s["controllers"][0]["controller"], "naive-drive");
+    assert_eq!(s["controllers"][0]["trials"], 1);
+    let csv = reqwest::get(format!("http://{addr}/api/study/results.csv"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert!(
+        csv.lines()
+            .any(|l| l.starts_with("straight-2m,naive-drive,1,1,")),
+        "{csv}"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn thousands_of_malformed_messages_each_get_an_error_and_the_session_goes_on() {
+    let dir = Scratch::new("fuzz");
+    let addr = start(&dir, None, 4).await;
+    let (_, info) = create(
+        addr,
+        json!({"scenario": "straight-2m", "controller": "human"}),
+    )
+    .await;
+    let id = info["id"].as_str().unwrap().to_string();
+    let mut ws = connect(addr, &id).await;
+    next_of(&mut ws, "scene", Duration::from_secs(5)).await;
+    send(&mut ws, json!({"type": "take_control"})).await;
+    next_of(&mut ws, "event", Duration::from_secs(5)).await;
+    let huge = format!(
+        "{{\"type\":\"action\",\"action\":[{}]}}",
+        "0.1,".repeat(20_000)
+    );
+    let bad: Vec<String> = vec![
+        "not json".into(),
+        "{".into(),
+        "[]".into(),
+        "null".into(),
+        r#"{"type":"fly"}"#.into(),
+        r#"{"type":"action"}"#.into(),
+        r#"{"type":"action","action":[1,2,3]}"#.into(),
+        r#"{"type":"action","action":"zero"}"#.into(),
+        r#"{"type":"action","action":[0,0,0,0,0,0,0,0,0,0,0,2]}"#.into(),
+        r#"{"type":"action","action":[0,0,0,0,0,0,0,0,0,0,0,1e400]}"#.into(),
+        r#"{"type":"action","action":[0,0,0,0,0,0,0,0,0,0,0,NaN]}"#.into(),
+        r#"{"type":"speed","factor":-1}"#.into(),
+        r#"{"type":"skill","skill":"fly"}"#.into(),
+        r#"{"type":"control","command":"explode"}"#.into(),
+        huge,
+        "[".repeat(10_000),
+    ];
+    let n = 2_000;
+    for i in 0..n {
+        ws.send(Message::Text(bad[i % bad.len()].clone().into()))
+            .await
+            .unwrap();
+        let reply = next_of(&mut ws, "error", Duration::from_secs(5)).await;
+        assert!(!reply["message"].as_str().unwrap().is_empty(), "{reply}");
+    }
+    let before = latest_frame(&mut ws).await["steps"].as_u64().unwrap();
+    send(&mut ws, drive(1.0)).await;
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let after = latest_frame(&mut ws).await["steps"].as_u64().unwrap();
+    assert!(
+        after > before,
+        "the session stopped stepping ({before} -> {after})"
+    );
+    let info = get(addr, &format!("/api/sessions/{id}")).await;
+    assert_eq!(info["status"], "running", "{info}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_requests_limits_and_tokens_are_refused_with_a_reason() {
+    let dir = Scratch::new("limits");
+    let addr = start(&dir, None, 2).await;
+    let (status, err) = create(
+        addr,
+        json!({"scenario": "../etc/passwd", "controller": "human"}),
+    )
+    .await;
+    assert_eq!(status, 400, "{err}");
+    let (status, err) = create(
+        addr,
+        json!({"scenario": "straight-2m", "controller": "nobody"}),
+    )
+    .await;
+    assert_eq!(status, 400);
+    assert_eq!(err["code"], "unknown_agent");
+    assert!(err["error"].as_str().unwrap().contains("nobody"), "{err}");
+    let (status, err) = create(
+        addr,
+        json!({"scenario": "straight-2m", "controller": "naive-drive", "human_master": true}),
+    )
+    .await;
+    assert_eq!(status, 409);
+    assert!(
+        err["error"].as_str().unwrap().contains("hierarchical"),
+        "{err}"
+    );
+    for _ in 0..2 {
+        let (status, _) = create(
+            addr,
+            json!({"scenario": "straight-2m", "controller": "human"}),
+        )
+        .await;
+        assert_eq!(status, 201);
+    }
+    let (status, err) = create(
+        addr,
+        json!({"scenario": "straight-2m", "controller": "human"}),
+    )
+    .await;
+    assert_eq!(status, 409, "{err}");
+    assert_eq!(err["code"], "conflict");
+    assert!(err["error"].as_str().unwrap().contains("limit"), "{err}");
+    let r = reqwest::get(format!("http://{addr}/../Cargo.toml"))
+        .await
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 404);
+
+    let guarded_dir = Scratch::new("token");
+    let guarded = start(&guarded_dir, Some("s3cret"), 2).await;
+    let (status, err) = create(
+        guarded,
+        json!({"scenario": "straight-2m", "controller": "human"}),
+    )
+    .await;
+    assert_eq!(status, 401);
+    assert_eq!(err["code"], "unauthorized");
+    let r = reqwest::Client::new()
+        .post(format!("http://{guarded}/api/sessions"))
+        .bearer_auth("s3cret")
+        .json(&json!({"scenario": "straight-2m", "controller": "human"}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 201);
+    let id = r.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let mut ws = connect(guarded, &id).await;
+    next_of(&mut ws, "scene", Duration::from_secs(5)).await;
+    send(&mut ws, json!({"type": "take_control"})).await;
+    let denied = next_of(&mut ws, "event", Duration::from_secs(5)).await;
+    assert_eq!(denied["event"], "control_denied", "{denied}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_human_master_picks_the_skills_of_the_scripted_agent() {
+    let dir = Scratch::new("master");
+    let addr = start(&dir, None, 2).await;
+    let (status, info) = create(
+        addr,
+        json!({"scenario": "straight-2m", "controller": "scripted", "human_master": true, "speed": 4.0}),
+    )
+    .await;
+    assert_eq!(status, 201, "{info}");
+    let id = info["id"].as_str().unwrap().to_string();
+    let mut ws = connect(addr, &id).await;
+    next_of(&mut ws, "scene", Duration::from_secs(5)).await;
+    send(&mut ws, json!({"type": "take_control"})).await;
+    next_of(&mut ws, "event", Duration::from_secs(5)).await;
+    send(&mut ws, drive(1.0)).await;
+    let err = next_of(&mut ws, "error", Duration::from_secs(5)).await;
+    assert_eq!(err["code"], "not_in_control", "{err}");
+    send(&mut ws, json!({"type": "skill", "skill": "clamp-drive"})).await;
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    let frame = latest_frame(&mut ws).await;
+    assert_eq!(frame["skill"], "clamp-drive", "{frame}");
+    assert!(frame["progress_m"].as_f64().unwrap() > 0.7, "{frame}");
+}

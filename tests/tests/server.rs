@@ -176,6 +176,14 @@ async fn a_human_session_streams_its_scene_and_frames_and_follows_actions() {
         "without input the robot went on from {a} to {b}"
     );
 
+    let reset = reqwest::Client::new()
+        .post(format!("http://{addr}/api/sessions/{id}/reset"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(reset.status().as_u16(), 200);
+    let again = next_of(&mut ws, "scene", Duration::from_secs(5)).await;
+    assert_eq!(again["session"], id.as_str(), "{again}");
     let listed = get(addr, "/api/sessions").await;
     assert_eq!(listed.as_array().unwrap().len(), 1);
     let deleted = reqwest::Client::new()

@@ -317,3 +317,54 @@ impl SessionManager {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn human(scenario: &str) -> CreateSession {
+        CreateSession::new(scenario, "human")
+    }
+
+    #[test]
+    fn idle_sessions_without_viewers_expire_and_the_limit_holds() {
+        let m = SessionManager::new(
+            ManagerConfig {
+                max_sessions: 2,
+                idle_timeout: Duration::from_millis(20),
+            },
+            None,
+        );
+        let watched = m.create(&human("straight-2m")).unwrap();
+        let idle = m.create(&human("straight-2m")).unwrap();
+        assert_eq!(
+            m.create(&human("straight-2m")).err(),
+            Some(CreateError::Full(2))
+        );
+        watched.viewers.fetch_add(1, Ordering::Relaxed);
+        std::thread::sleep(Duration::from_millis(50));
+        assert_eq!(m.expire_idle(), vec![idle.spec.id.clone()]);
+        assert!(m.get(&idle.spec.id).is_none());
+        assert!(m.get(&watched.spec.id).is_some());
+        assert!(m.create(&human("straight-2m")).is_ok());
+        m.stop_all();
+        assert!(m.list().is_empty());
+    }
+
+    #[test]
+    fn unknown_scenarios_and_agents_are_refused_with_their_code() {
+        let m = SessionManager::new(ManagerConfig::default(), None);
+        let err = |req: CreateSession| match m.create(&req) {
+            Err(CreateError::Invalid { code, .. }) => code,
+            other => panic!("{:?}", other.map(|s| s.spec.id.clone())),
+        };
+        assert_eq!(err(human("no-such-pipe")), "bad_scenario");
+        assert_eq!(
+            err(CreateSession::new("straight-2m", "nobody")),
+            "unknown_agent"
+        );
+        let mut master = CreateSession::new("straight-2m", "naive-drive");
+        master.human_master = true;
+        assert_eq!(err(master), "conflict");
+    }
+}

@@ -261,9 +261,13 @@ impl Runner {
         self.started_ms = now_ms();
         self.started = Instant::now();
         self.reanchor();
-        let scene = Scene::from_env(&self.spec.id, self.spec.seed, &self.env);
-        *self.shared.scene.lock().unwrap_or_else(|e| e.into_inner()) =
-            Arc::new(ServerMessage::Scene(scene));
+        let scene = Arc::new(ServerMessage::Scene(Scene::from_env(
+            &self.spec.id,
+            self.spec.seed,
+            &self.env,
+        )));
+        *self.shared.scene.lock().unwrap_or_else(|e| e.into_inner()) = scene.clone();
+        let _ = self.shared.events.send((*scene).clone());
         self.publish();
     }
 

@@ -4,5 +4,6 @@
 pub mod app;
 pub mod cli;
 pub mod protocol;
+pub mod recording;
 pub mod session;
 pub mod study;

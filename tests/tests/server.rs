@@ -42,6 +42,8 @@ fn config(dir: &Scratch, token: Option<&str>, max_sessions: usize) -> ServerConf
         sessions: ManagerConfig {
             max_sessions,
             idle_timeout: Duration::from_secs(600),
+            recordings: Some(dir.0.join("recordings")),
+            rerun_live: None,
         },
         web_dir: dir.0.join("web"),
     }
@@ -241,6 +243,41 @@ async fn an_agent_session_runs_to_the_end_and_its_trial_is_in_the_results() {
             .any(|l| l.starts_with("straight-2m,naive-drive,1,1,")),
         "{csv}"
     );
+
+    let rrd = reqwest::get(format!("http://{addr}/api/sessions/{id}/recording.rrd"))
+        .await
+        .unwrap();
+    assert_eq!(rrd.status().as_u16(), 200);
+    let bytes = rrd.bytes().await.unwrap();
+    assert!(
+        bytes.starts_with(b"RRF2"),
+        "not an .rrd: {:?}",
+        &bytes[..bytes.len().min(8)]
+    );
+    let file = dir.0.join("downloaded.rrd");
+    std::fs::write(&file, &bytes).unwrap();
+    verify_rrd(&file);
+}
+
+/// `rerun rrd verify` (PyPI `rerun-sdk`, installed by `.ci/run`) accepts the file. Without the
+/// CLI the check is skipped with a note, unless `PIRATE_REQUIRE_RERUN` is set (as in CI).
+fn verify_rrd(file: &std::path::Path) {
+    match std::process::Command::new("rerun")
+        .args(["rrd", "verify"])
+        .arg(file)
+        .output()
+    {
+        Ok(out) => assert!(
+            out.status.success(),
+            "rerun rrd verify refused the recording: {}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        ),
+        Err(e) if std::env::var_os("PIRATE_REQUIRE_RERUN").is_none() => {
+            eprintln!("rerun CLI not found ({e}); .rrd not verified")
+        }
+        Err(e) => panic!("PIRATE_REQUIRE_RERUN is set but the rerun CLI is missing: {e}"),
+    }
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

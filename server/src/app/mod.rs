@@ -59,6 +59,7 @@ pub fn router(state: AppState, web_dir: PathBuf) -> Router {
             get(routes::get_session).delete(routes::delete_session),
         )
         .route("/api/sessions/{id}/ws", get(ws::upgrade))
+        .route("/api/sessions/{id}/recording.rrd", get(routes::recording))
         .route(
             "/api/sessions/{id}/{command}",
             post(routes::control_session),

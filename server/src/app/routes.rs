@@ -156,6 +156,44 @@ pub async fn control_session(
     Json(s.info()).into_response()
 }
 
+/// `GET /api/sessions/{id}/recording.rrd`: the session's rerun recording so far.
+pub async fn recording(State(st): State<AppState>, Path(id): Path<String>) -> Response {
+    let Some(s) = st.manager.get(&id) else {
+        return no_session(&id);
+    };
+    let Some(rec) = s.recorder.clone() else {
+        return error(
+            StatusCode::NOT_FOUND,
+            CODE_NOT_FOUND,
+            format!("session `{id}` is not recorded"),
+        );
+    };
+    let read = tokio::task::spawn_blocking(move || rec.bytes()).await;
+    match read {
+        Ok(Ok(bytes)) => (
+            [
+                (header::CONTENT_TYPE, "application/octet-stream".to_string()),
+                (
+                    header::CONTENT_DISPOSITION,
+                    format!("attachment; filename=\"{id}.rrd\""),
+                ),
+            ],
+            bytes,
+        )
+            .into_response(),
+        Ok(Err(e)) => error(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            CODE_INTERNAL,
+            e.to_string(),
+        ),
+        Err(e) => error(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            CODE_INTERNAL,
+            e.to_string(),
+        ),
+    }
+}
+
 /// `DELETE /api/sessions/{id}`.
 pub async fn delete_session(
     State(st): State<AppState>,

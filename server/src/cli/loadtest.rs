@@ -59,6 +59,7 @@ async fn load(args: LoadTestArgs) -> anyhow::Result<()> {
         sessions: ManagerConfig {
             max_sessions: args.sessions,
             idle_timeout: Duration::from_secs(3600),
+            ..ManagerConfig::default()
         },
         web_dir: dir.join("web"),
     };

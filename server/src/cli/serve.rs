@@ -29,6 +29,17 @@ pub struct ServeArgs {
     /// Directory of the browser UI.
     #[arg(long)]
     pub web_dir: Option<PathBuf>,
+    /// Directory every session is recorded into as `ID.rrd` (default: `recordings/` in the
+    /// data directory).
+    #[arg(long)]
+    pub recordings: Option<PathBuf>,
+    /// Record no `.rrd` files.
+    #[arg(long)]
+    pub no_recordings: bool,
+    /// Also stream every session live to the rerun viewer at HOST:PORT (`rerun` listens on
+    /// 127.0.0.1:9876 by default).
+    #[arg(long)]
+    pub rerun_addr: Option<String>,
 }
 
 impl Default for ServeArgs {
@@ -40,6 +51,9 @@ impl Default for ServeArgs {
             max_sessions: 16,
             idle_timeout_s: 600,
             web_dir: None,
+            recordings: None,
+            no_recordings: false,
+            rerun_addr: None,
         }
     }
 }
@@ -77,6 +91,15 @@ impl ServeArgs {
             sessions: ManagerConfig {
                 max_sessions: self.max_sessions,
                 idle_timeout: Duration::from_secs(self.idle_timeout_s),
+                recordings: (!self.no_recordings).then(|| {
+                    self.recordings
+                        .clone()
+                        .unwrap_or_else(|| data_dir().join("recordings"))
+                }),
+                rerun_live: self
+                    .rerun_addr
+                    .as_ref()
+                    .map(|a| format!("rerun+http://{a}/proxy")),
             },
             web_dir: self.web_dir.clone().unwrap_or_else(default_web_dir),
         }

@@ -4,11 +4,13 @@
 use super::controller::Controller;
 use super::runner::{self, now_ms, SessionCommand, SessionSpec, Shared};
 use crate::protocol::{CreateSession, Scene, SessionInfo, SessionStatus};
+use crate::recording::Recorder;
 use crate::study::StudyDb;
 use pirate_sim::env::layout::StateSet;
 use pirate_sim::env::{Env, EnvConfig};
 use pirate_sim::scenario;
 use std::collections::HashMap;
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 use std::sync::mpsc::{self, Sender};
 use std::sync::{Arc, Mutex};
@@ -21,6 +23,10 @@ pub struct ManagerConfig {
     pub max_sessions: usize,
     /// A session without viewers and without commands for this long is ended.
     pub idle_timeout: Duration,
+    /// Directory each session is recorded into as `ID.rrd` (none: no recordings).
+    pub recordings: Option<PathBuf>,
+    /// Rerun gRPC url every session is also streamed to live.
+    pub rerun_live: Option<String>,
 }
 
 impl Default for ManagerConfig {
@@ -28,6 +34,8 @@ impl Default for ManagerConfig {
         Self {
             max_sessions: 16,
             idle_timeout: Duration::from_secs(600),
+            recordings: None,
+            rerun_live: None,
         }
     }
 }
@@ -66,6 +74,8 @@ pub struct Session {
     pub takes_actions: bool,
     /// Whether a human picks skills in this session.
     pub takes_skills: bool,
+    /// Its rerun recording, if the server records.
+    pub recorder: Option<Recorder>,
 }
 
 impl Session {
@@ -212,6 +222,16 @@ impl SessionManager {
             viewers: 0,
             created_at_ms: now_ms(),
         };
+        let recorder = self.config.recordings.as_ref().and_then(|dir| {
+            Recorder::start(
+                &id,
+                &dir.join(format!("{id}.rrd")),
+                self.config.rerun_live.as_deref(),
+                &scene,
+            )
+            .map_err(|e| tracing::warn!(session = %id, "not recorded: {e}"))
+            .ok()
+        });
         let shared = Arc::new(Shared::new(info, scene));
         let (tx, rx) = mpsc::channel();
         let session = Arc::new(Session {
@@ -224,12 +244,13 @@ impl SessionManager {
             last_activity: Mutex::new(Instant::now()),
             takes_actions: controller.takes_actions(),
             takes_skills: controller.takes_skills(),
+            recorder: recorder.clone(),
         });
         let db = self.db.clone();
         let speed = req.speed;
         std::thread::Builder::new()
             .name(format!("session-{id}"))
-            .spawn(move || runner::run(spec, env, controller, speed, db, shared, rx))
+            .spawn(move || runner::run(spec, env, controller, speed, db, recorder, shared, rx))
             .map_err(|e| invalid("internal")(format!("cannot start the session thread: {e}")))?;
         let mut sessions = self.sessions.lock().unwrap_or_else(|e| e.into_inner());
         if sessions.len() >= self.config.max_sessions {
@@ -332,6 +353,7 @@ mod tests {
             ManagerConfig {
                 max_sessions: 2,
                 idle_timeout: Duration::from_millis(20),
+                ..ManagerConfig::default()
             },
             None,
         );

@@ -6,6 +6,7 @@ use super::controller::Controller;
 use crate::protocol::{
     ControlCommand, EventKind, Frame, Mode, Scene, ServerMessage, SessionInfo, SessionStatus,
 };
+use crate::recording::Recorder;
 use crate::study::{NewTrial, StudyDb};
 use pirate_policies::skill::Skill;
 use pirate_policies::Context;
@@ -104,6 +105,7 @@ struct Runner {
     env: Env,
     controller: Controller,
     db: Option<Arc<StudyDb>>,
+    recorder: Option<Recorder>,
     shared: Arc<Shared>,
     obs: Vec<f32>,
     speed: f64,
@@ -121,19 +123,21 @@ struct Runner {
 
 /// Runs a session until it is told to stop; a panic inside ends the session with an error
 /// event instead of taking the server down.
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     spec: SessionSpec,
     env: Env,
     controller: Controller,
     speed: f64,
     db: Option<Arc<StudyDb>>,
+    recorder: Option<Recorder>,
     shared: Arc<Shared>,
     commands: Receiver<SessionCommand>,
 ) {
     let id = spec.id.clone();
     let shared_after = shared.clone();
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
-        let mut r = Runner::new(spec, env, controller, speed, db, shared);
+        let mut r = Runner::new(spec, env, controller, speed, db, recorder, shared);
         r.run(&commands);
     }));
     if let Err(panic) = outcome {
@@ -155,6 +159,7 @@ impl Runner {
         mut controller: Controller,
         speed: f64,
         db: Option<Arc<StudyDb>>,
+        recorder: Option<Recorder>,
         shared: Arc<Shared>,
     ) -> Self {
         let (obs, _) = env.reset(spec.seed);
@@ -165,6 +170,7 @@ impl Runner {
             env,
             controller,
             db,
+            recorder,
             shared,
             obs,
             speed,
@@ -267,6 +273,9 @@ impl Runner {
             &self.env,
         )));
         *self.shared.scene.lock().unwrap_or_else(|e| e.into_inner()) = scene.clone();
+        if let Some(r) = &self.recorder {
+            r.event("reset");
+        }
         let _ = self.shared.events.send((*scene).clone());
         self.publish();
     }
@@ -292,6 +301,9 @@ impl Runner {
         self.reward = step.reward;
         if command.skill != self.skill {
             self.skill = command.skill;
+            if let (Some(r), Some(s)) = (&self.recorder, self.skill) {
+                r.event(&format!("skill: {}", s.name()));
+            }
         }
         if step.terminated || step.truncated {
             let success = step.info.end == Some(EndReason::Success);
@@ -337,6 +349,13 @@ impl Runner {
         }
         self.shared.update(|i| i.episodes += 1);
         self.publish();
+        if let Some(r) = &self.recorder {
+            r.event(&format!("episode ended: {reason}"));
+            r.flush();
+            if let Err(e) = r.save() {
+                tracing::warn!(session = %self.spec.id, "{e}");
+            }
+        }
         self.shared.event(
             EventKind::EpisodeEnded,
             format!(
@@ -379,6 +398,9 @@ impl Runner {
             self.inputs,
             true,
         );
+        if let Some(r) = &self.recorder {
+            r.frame(&frame);
+        }
         let info = self.env.info();
         self.shared.update(|i| {
             i.status = status;

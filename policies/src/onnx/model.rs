@@ -12,6 +12,7 @@ use super::card::{ModelCard, Role};
 use super::contract;
 use super::error::OnnxError;
 use crate::policy::PolicyError;
+use pirate_sim::env::StateSet;
 
 /// A model checked against the contract and optimised for one observation at a time.
 pub struct OnnxModel {
@@ -19,6 +20,7 @@ pub struct OnnxModel {
     name: String,
     role: Role,
     obs_len: usize,
+    kinematic: bool,
     state: TypedSimpleState,
 }
 
@@ -124,6 +126,7 @@ impl OnnxModel {
             name: card.name.clone(),
             role: card.role,
             obs_len,
+            kinematic: card.state_set == StateSet::Kinematic,
             state,
         })
     }
@@ -177,7 +180,14 @@ impl OnnxModel {
 
     /// Runs the model on one observation; returns the role's outputs in
     /// [`contract::outputs_for`] order, each checked to be finite.
+    ///
+    /// A kinematic model also accepts a visual observation and reads its kinematic prefix
+    /// (the visual layout starts with the kinematic values), so it can run in a visual env.
     pub fn run(&mut self, obs: &[f32]) -> Result<Vec<Vec<f32>>, PolicyError> {
+        let obs = match obs.get(..self.obs_len) {
+            Some(prefix) if self.kinematic => prefix,
+            _ => obs,
+        };
         if obs.len() != self.obs_len {
             return Err(PolicyError::ObservationLength {
                 want: self.obs_len,

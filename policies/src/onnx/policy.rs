@@ -127,19 +127,23 @@ mod tests {
         }
         assert_eq!(cmd.modes, DEFAULT_MODES);
         assert_eq!(cmd.skill, None);
+        // A visual observation starts with the kinematic values: the model reads that prefix.
+        let mut visual = obs.clone();
+        visual.extend(std::iter::repeat_n(0.5, 1024));
+        let from_visual = policy
+            .act(&Context {
+                obs: &visual,
+                env: &env,
+            })
+            .unwrap();
+        assert_eq!(from_visual.action, cmd.action);
         let err = policy
             .act(&Context {
-                obs: &[0.0; 1114],
+                obs: &[0.0; 50],
                 env: &env,
             })
             .unwrap_err();
-        assert_eq!(
-            err,
-            PolicyError::ObservationLength {
-                want: 90,
-                got: 1114
-            }
-        );
+        assert_eq!(err, PolicyError::ObservationLength { want: 90, got: 50 });
     }
 
     #[test]

@@ -116,6 +116,13 @@ impl Controller {
         }
     }
 
+    /// Stops a human's wheels at once, as the dead-man would (joints keep their command).
+    pub fn stop_wheels(&mut self) {
+        if let Self::Human { last: Some((a, _)) } = self {
+            a[..NUM_WHEELS].fill(0.0);
+        }
+    }
+
     /// Takes a human master's skill pick.
     pub fn set_skill(&mut self, skill: Skill) {
         if let Self::HumanMaster { choice, .. } = self {
@@ -138,5 +145,35 @@ impl Controller {
             Self::Agent(p) => p.act(ctx),
             Self::HumanMaster { agent, .. } => agent.act(ctx),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pirate_sim::env::{Env, EnvConfig};
+    use pirate_sim::scenario;
+
+    #[test]
+    fn a_human_action_holds_until_released_or_stale() {
+        let env = Env::new(scenario::find("straight-2m").unwrap(), EnvConfig::default()).unwrap();
+        let obs = vec![0.0; 90];
+        let ctx = Context {
+            obs: &obs,
+            env: &env,
+        };
+        let mut c = Controller::build("human", false).unwrap();
+        let t0 = Instant::now();
+        let action = [0.5; 12];
+        c.set_action(action, t0);
+        assert_eq!(c.act(&ctx, t0).unwrap().action, action);
+        let stale = c.act(&ctx, t0 + DEAD_MAN * 2).unwrap().action;
+        assert_eq!(stale[..NUM_WHEELS], [0.0; NUM_WHEELS]);
+        assert_eq!(stale[NUM_WHEELS..], action[NUM_WHEELS..]);
+        c.set_action(action, t0);
+        c.stop_wheels();
+        let released = c.act(&ctx, t0).unwrap().action;
+        assert_eq!(released[..NUM_WHEELS], [0.0; NUM_WHEELS]);
+        assert_eq!(released[NUM_WHEELS..], action[NUM_WHEELS..]);
     }
 }

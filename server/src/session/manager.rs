@@ -112,11 +112,15 @@ impl Session {
         }
     }
 
-    /// Releases control if `viewer` holds it.
+    /// Releases control if `viewer` holds it; a human's wheels stop at once.
     pub fn release_control(&self, viewer: u64) {
-        let _ =
-            self.controller_holder
-                .compare_exchange(viewer, 0, Ordering::SeqCst, Ordering::SeqCst);
+        let released = self
+            .controller_holder
+            .compare_exchange(viewer, 0, Ordering::SeqCst, Ordering::SeqCst)
+            .is_ok();
+        if released && self.takes_actions {
+            self.send(SessionCommand::StopWheels);
+        }
     }
 
     /// Whether `viewer` holds control.

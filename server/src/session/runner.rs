@@ -46,6 +46,8 @@ pub enum SessionCommand {
     Control(ControlCommand),
     /// A new real-time factor (validated).
     Speed(f64),
+    /// The human let go of control: stop the wheels now (joints keep their command).
+    StopWheels,
     /// End the session.
     Stop,
 }
@@ -252,6 +254,7 @@ impl Runner {
                 self.step();
             }
             SessionCommand::Control(ControlCommand::Reset) => self.reset(),
+            SessionCommand::StopWheels => self.controller.stop_wheels(),
             SessionCommand::Stop => {}
         }
     }

@@ -6,6 +6,7 @@
 
 use pirate_sim::env::{EndReason, Env, EnvConfig};
 use pirate_sim::scenario::Scenario;
+use pirate_sim::sensors::NoiseConfig;
 use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -150,7 +151,7 @@ pub fn run_episode(
 /// Runs `episodes` episodes of `scenario` with the registry agent `agent_name`, seeds
 /// `first_seed, first_seed + 1, …`, over `threads` worker threads (at least one).
 ///
-/// Each episode gets a fresh agent and environment (default [`EnvConfig`]);
+/// Each episode gets a fresh agent and environment (the agent's state set, no noise);
 /// `on_episode_done` is called from the worker as each episode finishes (in any order).
 pub fn evaluate<F>(
     scenario: &Scenario,
@@ -163,11 +164,39 @@ pub fn evaluate<F>(
 where
     F: Fn(&EpisodeResult) + Sync,
 {
+    evaluate_with_noise(
+        scenario,
+        agent_name,
+        episodes,
+        first_seed,
+        threads,
+        NoiseConfig::default(),
+        on_episode_done,
+    )
+}
+
+/// [`evaluate`] with Gaussian sensor `noise` on the agent's observations.
+pub fn evaluate_with_noise<F>(
+    scenario: &Scenario,
+    agent_name: &str,
+    episodes: u32,
+    first_seed: u64,
+    threads: usize,
+    noise: NoiseConfig,
+    on_episode_done: F,
+) -> Result<EvalReport, EvalError>
+where
+    F: Fn(&EpisodeResult) + Sync,
+{
     if episodes == 0 {
         return Err(EvalError::NoEpisodes);
     }
+    let info = registry::info(agent_name)?;
     registry::agent(agent_name)?;
-    let config = EnvConfig::default();
+    let config = info.env_config(EnvConfig {
+        noise,
+        ..EnvConfig::default()
+    });
     let results = par_map(episodes as usize, threads, |i| -> Result<_, EvalError> {
         let seed = first_seed.wrapping_add(i as u64);
         let mut policy = registry::agent(agent_name)?;

@@ -9,6 +9,7 @@
 pub mod baselines;
 pub mod eval;
 pub mod executor;
+pub mod learn;
 pub mod onnx;
 pub mod policy;
 pub mod registry;

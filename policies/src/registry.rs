@@ -9,9 +9,11 @@
 
 use crate::baselines::{NaiveDrive, RandomPolicy};
 use crate::executor::{Hierarchical, SkillSet};
+use crate::onnx::card::DepthSize;
 use crate::onnx::{self, Discovered, ModelCard, OnnxError, Role, SkillSource};
 use crate::policy::{Policy, PolicyError};
 use crate::skill::Skill;
+use pirate_sim::env::{EnvConfig, StateSet};
 use std::path::{Path, PathBuf};
 
 /// Environment variable naming the directory whose model cards become agents.
@@ -60,6 +62,26 @@ pub struct AgentInfo {
     pub description: String,
     /// Whether it runs skills under a master, so a human can be the master instead.
     pub hierarchical: bool,
+    /// The observations it reads (built-ins: kinematic; a model: its card's).
+    pub state_set: StateSet,
+    /// The depth image size of a visual model (absent: the env default).
+    pub depth: Option<DepthSize>,
+}
+
+impl AgentInfo {
+    /// The environment configuration the agent runs in: `base` with the agent's state set and
+    /// depth image size.
+    pub fn env_config(&self, base: EnvConfig) -> EnvConfig {
+        let mut config = EnvConfig {
+            state_set: self.state_set,
+            ..base
+        };
+        if let Some(d) = self.depth {
+            config.camera.width = d.width;
+            config.camera.height = d.height;
+        }
+        config
+    }
 }
 
 /// Builds a fresh instance of one agent.
@@ -86,6 +108,8 @@ impl Entry {
                 name: name.to_string(),
                 description: description.to_string(),
                 hierarchical: false,
+                state_set: StateSet::Kinematic,
+                depth: None,
             },
             make: Box::new(make),
             skills: None,
@@ -147,9 +171,12 @@ fn model_entry(d: Discovered, dir: PathBuf) -> Entry {
     let card_path = d.card_path;
     let hierarchical = card.role != Role::Flat;
     let (skills_card, skills_path, skills_dir) = (card.clone(), card_path.clone(), dir.clone());
-    let entry = Entry::new(&name, &description, move || {
+    let (state_set, depth) = (card.state_set, card.depth_size());
+    let mut entry = Entry::new(&name, &description, move || {
         build_model_agent(&card, &card_path, &dir).map_err(|e| PolicyError::Other(e.to_string()))
     });
+    entry.info.state_set = state_set;
+    entry.info.depth = depth;
     if hierarchical {
         entry.with_skills(move || {
             model_skills(&skills_card, &skills_path, &skills_dir)
@@ -267,6 +294,18 @@ fn skills_in(name: &str, dir: &Path) -> Result<SkillSet, RegistryError> {
 /// The names of every registered agent, in listing order.
 pub fn names() -> Vec<String> {
     list().into_iter().map(|a| a.name).collect()
+}
+
+/// What the agent called `name` is and reads; an unknown name lists the known ones.
+pub fn info(name: &str) -> Result<AgentInfo, RegistryError> {
+    let all = list();
+    match all.iter().find(|a| a.name == name) {
+        Some(a) => Ok(a.clone()),
+        None => Err(RegistryError::UnknownAgent {
+            name: name.to_string(),
+            known: all.into_iter().map(|a| a.name).collect(),
+        }),
+    }
 }
 
 /// Every registered agent with its description, in listing order.

@@ -10,6 +10,7 @@
 pub mod card;
 pub mod contract;
 pub mod error;
+pub mod graph;
 pub mod master;
 pub mod model;
 pub mod policy;

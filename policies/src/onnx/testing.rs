@@ -5,12 +5,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use prost::Message;
-use tract_onnx::pb::tensor_proto::DataType;
-use tract_onnx::pb::tensor_shape_proto::{dimension, Dimension};
-use tract_onnx::pb::{
-    type_proto, GraphProto, ModelProto, NodeProto, OperatorSetIdProto, TensorProto,
-    TensorShapeProto, TypeProto, ValueInfoProto,
-};
+use tract_onnx::pb::{GraphProto, ModelProto, NodeProto, TensorProto};
+
+pub use super::graph::{batch_of, floats, model, node, value, Dim};
 
 use super::card::{ModelCard, Role, Training};
 use crate::skill::Skill;
@@ -81,84 +78,6 @@ pub fn write_model(dir: &Path, name: &str, model: &ModelProto) -> PathBuf {
 pub fn write_pair(dir: &Path, card: &ModelCard, model: &ModelProto) -> PathBuf {
     write_model(dir, &card.name, model);
     write_card(dir, card)
-}
-
-/// A declared dimension.
-#[derive(Clone, Copy)]
-pub enum Dim {
-    /// The symbolic batch dimension.
-    Batch,
-    /// A fixed size.
-    Fixed(i64),
-}
-
-/// An f32 graph value; `dims: None` declares no shape.
-pub fn value(name: &str, dims: Option<&[Dim]>) -> ValueInfoProto {
-    let shape = dims.map(|dims| TensorShapeProto {
-        dim: dims
-            .iter()
-            .map(|d| Dimension {
-                denotation: String::new(),
-                value: Some(match d {
-                    Dim::Batch => dimension::Value::DimParam("batch".into()),
-                    Dim::Fixed(n) => dimension::Value::DimValue(*n),
-                }),
-            })
-            .collect(),
-    });
-    ValueInfoProto {
-        name: name.into(),
-        r#type: Some(TypeProto {
-            denotation: String::new(),
-            value: Some(type_proto::Value::TensorType(type_proto::Tensor {
-                elem_type: DataType::Float as i32,
-                shape,
-            })),
-        }),
-        doc_string: String::new(),
-    }
-}
-
-/// `[batch, n]`.
-pub fn batch_of(n: usize) -> [Dim; 2] {
-    [Dim::Batch, Dim::Fixed(n as i64)]
-}
-
-/// An f32 initializer.
-pub fn floats(name: &str, dims: &[usize], data: &[f32]) -> TensorProto {
-    assert_eq!(dims.iter().product::<usize>(), data.len());
-    TensorProto {
-        name: name.into(),
-        dims: dims.iter().map(|d| *d as i64).collect(),
-        data_type: DataType::Float as i32,
-        float_data: data.to_vec(),
-        ..Default::default()
-    }
-}
-
-/// A node without attributes.
-pub fn node(op: &str, inputs: &[&str], outputs: &[&str]) -> NodeProto {
-    NodeProto {
-        op_type: op.into(),
-        name: outputs[0].to_string(),
-        input: inputs.iter().map(|s| s.to_string()).collect(),
-        output: outputs.iter().map(|s| s.to_string()).collect(),
-        ..Default::default()
-    }
-}
-
-/// A model of opset 13 around `graph`.
-pub fn model(graph: GraphProto) -> ModelProto {
-    ModelProto {
-        ir_version: 8,
-        opset_import: vec![OperatorSetIdProto {
-            domain: String::new(),
-            version: 13,
-        }],
-        producer_name: "pirate-policies tests".into(),
-        graph: Some(graph),
-        ..Default::default()
-    }
 }
 
 /// Weights of `y = x·W + b` with `W` of shape `[inputs, outputs]`, row-major.

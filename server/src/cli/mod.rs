@@ -5,6 +5,8 @@ pub mod eval;
 pub mod loadtest;
 pub mod scenario;
 pub mod serve;
+pub mod table;
+pub mod train;
 
 use clap::{Parser, Subcommand};
 
@@ -31,6 +33,11 @@ pub enum Command {
     Serve(serve::ServeArgs),
     /// Benchmark the server: N agent sessions with M viewers each on loopback.
     Loadtest(loadtest::LoadTestArgs),
+    /// The comparison table: agents on the evaluation pipe and unseen networks, with noise,
+    /// and the study's human trials.
+    Table(table::TableArgs),
+    /// Train a policy with PPO (SRL, a skill, or a master over frozen skills); plot curves.
+    Train(train::TrainArgs),
 }
 
 /// Runs one parsed command line.
@@ -41,6 +48,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Eval(args)) => eval::run(args),
         Some(Command::Serve(args)) => serve::run(args),
         Some(Command::Loadtest(args)) => loadtest::run(args),
+        Some(Command::Train(args)) => train::run(args),
+        Some(Command::Table(args)) => table::run(args),
         None => serve::run(serve::ServeArgs::default()),
     }
 }

@@ -6,6 +6,7 @@ use super::runner::{self, now_ms, SessionCommand, SessionSpec, Shared};
 use crate::protocol::{CreateSession, Scene, SessionInfo, SessionStatus};
 use crate::recording::Recorder;
 use crate::study::StudyDb;
+use pirate_policies::registry;
 use pirate_sim::env::layout::StateSet;
 use pirate_sim::env::{Env, EnvConfig};
 use pirate_sim::scenario;
@@ -187,8 +188,14 @@ impl SessionManager {
                 return Err(CreateError::Full(self.config.max_sessions));
             }
         }
+        // Sessions are visual (viewers get the depth image); an agent's model may ask for
+        // another image size, and a kinematic model reads the kinematic prefix.
+        let camera = registry::info(&req.controller)
+            .map(|info| info.env_config(EnvConfig::default()).camera)
+            .unwrap_or_default();
         let config = EnvConfig {
             state_set: StateSet::Visual,
+            camera,
             ..EnvConfig::default()
         };
         let mut env = Env::new(sc, config).map_err(invalid("internal"))?;

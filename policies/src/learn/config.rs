@@ -1,0 +1,287 @@
+//! A training run's configuration, read from TOML: what to train, in which environment, with
+//! which PPO hyperparameters (defaults: the paper's Table III) and which network.
+
+use serde::{Deserialize, Serialize};
+
+use crate::onnx::card::DepthSize;
+use crate::skill::Skill;
+use pirate_sim::env::layout::StateSet;
+use pirate_sim::sensors::DepthCameraConfig;
+
+/// What a run trains.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Regime {
+    /// One flat Gaussian policy on the 12-D action space (the paper's SRL / single PPO).
+    Srl,
+    /// One skill in its specialised environment, with the skill's action mask and modes.
+    Skill,
+    /// A categorical master over frozen skills (the second stage of HRL VISUAL).
+    Master,
+}
+
+/// The whole configuration of one run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Name of the agent the run produces (the model card's name).
+    pub name: String,
+    /// What is trained.
+    pub regime: Regime,
+    /// The skill trained (regime `skill`) .
+    #[serde(default)]
+    pub skill: Option<Skill>,
+    /// Where the master's frozen skills come from (regime `master`): `scripted`, or the
+    /// prefix of skill model cards `PREFIX-clamp-drive`, … in the models directory.
+    #[serde(default)]
+    pub skills_from: Option<String>,
+    /// Seed of the run: network initialisation, sampling and episode seeds derive from it.
+    #[serde(default)]
+    pub seed: u64,
+    /// Environment steps to train for (control steps of the trained policy).
+    pub total_steps: u64,
+    /// Environments stepped in parallel, one thread each.
+    #[serde(default = "default_num_envs")]
+    pub num_envs: usize,
+    /// Save a checkpoint every this many updates (and always at the end).
+    #[serde(default = "default_checkpoint_every")]
+    pub checkpoint_every: u64,
+    /// The environment.
+    pub env: EnvSection,
+    /// PPO hyperparameters.
+    #[serde(default)]
+    pub ppo: PpoConfig,
+    /// Network sizes.
+    #[serde(default)]
+    pub net: NetConfig,
+}
+
+fn default_num_envs() -> usize {
+    2
+}
+
+fn default_checkpoint_every() -> u64 {
+    10
+}
+
+/// The training environment.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvSection {
+    /// Scenario names; each episode draws one of them (a dynamic scenario draws a new
+    /// network per episode from the episode seed).
+    pub scenarios: Vec<String>,
+    /// Kinematic or visual observations.
+    pub state_set: StateSet,
+    /// Depth image size (visual only); absent: the env default.
+    #[serde(default)]
+    pub depth: Option<DepthSize>,
+    /// Step limit per episode; absent: the scenario's.
+    #[serde(default)]
+    pub max_steps: Option<u32>,
+    /// Weight of the progress reward (paper Eq. 2).
+    #[serde(default = "one")]
+    pub progress_weight: f32,
+    /// Weight of the clamping auxiliary reward.
+    #[serde(default)]
+    pub clamping_weight: f32,
+    /// Weight of the camera-alignment auxiliary reward.
+    #[serde(default)]
+    pub camera_alignment_weight: f32,
+    /// First episode seed; episode `k` of env `i` uses a seed derived from it, the run seed,
+    /// `i` and `k` (kept away from the evaluation seeds 0..1000).
+    #[serde(default)]
+    pub seed_offset: u64,
+}
+
+fn one() -> f32 {
+    1.0
+}
+
+impl EnvSection {
+    /// The depth camera this section asks for (the env default with its size overridden).
+    pub fn camera(&self) -> DepthCameraConfig {
+        let mut camera = DepthCameraConfig::default();
+        if let Some(d) = self.depth {
+            camera.width = d.width;
+            camera.height = d.height;
+        }
+        camera
+    }
+}
+
+/// PPO hyperparameters; defaults are the paper's Table III where it gives one, RLlib's
+/// defaults (the paper's trainer) otherwise.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PpoConfig {
+    /// Adam learning rate (Table III: 1e-5).
+    pub lr: f64,
+    /// Clip range ε of the probability ratio (Table III: 0.2).
+    pub clip: f32,
+    /// Discount factor γ.
+    pub gamma: f32,
+    /// GAE λ (Table III: 0.99).
+    pub gae_lambda: f32,
+    /// Entropy bonus coefficient (Table III: 0.005).
+    pub entropy: f32,
+    /// Value loss coefficient.
+    pub value_coef: f32,
+    /// Environment steps per update, over all envs (Table III: 1000).
+    pub train_batch: usize,
+    /// Minibatch size of the SGD passes (Table III: 300).
+    pub minibatch: usize,
+    /// SGD passes over each batch.
+    pub epochs: usize,
+    /// Global gradient-norm clip.
+    pub max_grad_norm: f32,
+    /// Normalised observations are clipped to ±this.
+    pub obs_clip: f32,
+    /// Initial log standard deviation of the Gaussian policy.
+    pub init_log_std: f32,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        Self {
+            lr: 1e-5,
+            clip: 0.2,
+            gamma: 0.99,
+            gae_lambda: 0.99,
+            entropy: 0.005,
+            value_coef: 0.5,
+            train_batch: 1000,
+            minibatch: 300,
+            epochs: 10,
+            max_grad_norm: 0.5,
+            obs_clip: 10.0,
+            init_log_std: -0.5,
+        }
+    }
+}
+
+/// Network sizes; defaults are the paper's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NetConfig {
+    /// Width of the shared tanh layer (paper: 128).
+    pub trunk: usize,
+    /// Widths of each branch's tanh layers, policy and value alike (paper: 128, 64).
+    pub branch: Vec<usize>,
+    /// Filters of the two 5×5 stride-2 conv layers on the depth image (paper: 5, 10).
+    pub conv_filters: [usize; 2],
+    /// Width of the dense layer after the convolutions.
+    pub conv_dense: usize,
+}
+
+impl Default for NetConfig {
+    fn default() -> Self {
+        Self {
+            trunk: 128,
+            branch: vec![128, 64],
+            conv_filters: [5, 10],
+            conv_dense: 64,
+        }
+    }
+}
+
+impl TrainConfig {
+    /// Parses a TOML config; the error names the bad field.
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        let config: Self = toml::from_str(text).map_err(|e| e.to_string())?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Reads and parses a TOML config file.
+    pub fn load(path: &std::path::Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        Self::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// Checks values that TOML types cannot; names the first bad field.
+    pub fn validate(&self) -> Result<(), String> {
+        let p = &self.ppo;
+        let checks: [(bool, &str); 12] = [
+            (!self.name.is_empty(), "`name` is empty"),
+            (self.total_steps > 0, "`total_steps` must be positive"),
+            (self.num_envs > 0, "`num_envs` must be positive"),
+            (!self.env.scenarios.is_empty(), "`env.scenarios` is empty"),
+            (p.lr > 0.0 && p.lr.is_finite(), "`ppo.lr` must be positive"),
+            (p.clip > 0.0, "`ppo.clip` must be positive"),
+            (
+                (0.0..=1.0).contains(&p.gamma),
+                "`ppo.gamma` must be in [0, 1]",
+            ),
+            (
+                (0.0..=1.0).contains(&p.gae_lambda),
+                "`ppo.gae_lambda` must be in [0, 1]",
+            ),
+            (
+                p.train_batch >= self.num_envs,
+                "`ppo.train_batch` must be at least `num_envs`",
+            ),
+            (
+                p.minibatch > 0 && p.minibatch <= p.train_batch,
+                "`ppo.minibatch` must be in 1..=train_batch",
+            ),
+            (p.epochs > 0, "`ppo.epochs` must be positive"),
+            (
+                self.net.trunk > 0 && self.net.branch.iter().all(|w| *w > 0),
+                "`net` widths must be positive",
+            ),
+        ];
+        if let Some((_, why)) = checks.iter().find(|(ok, _)| !ok) {
+            return Err(why.to_string());
+        }
+        match (self.regime, self.skill, &self.skills_from) {
+            (Regime::Skill, None, _) => Err("regime `skill` needs `skill`".into()),
+            (Regime::Master, _, None) => Err("regime `master` needs `skills_from`".into()),
+            (Regime::Srl, Some(_), _) => Err("`skill` is only for regime `skill`".into()),
+            _ => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"
+name = "srl-kinematic"
+regime = "srl"
+total_steps = 1000
+[env]
+scenarios = ["static-3-junction"]
+state_set = "kinematic"
+"#;
+
+    #[test]
+    fn defaults_are_the_papers_table_iii() {
+        let c = TrainConfig::from_toml(MINIMAL).unwrap();
+        assert_eq!(
+            (c.ppo.lr, c.ppo.clip, c.ppo.gae_lambda, c.ppo.entropy),
+            (1e-5, 0.2, 0.99, 0.005)
+        );
+        assert_eq!((c.ppo.train_batch, c.ppo.minibatch), (1000, 300));
+        assert_eq!((c.net.trunk, c.net.branch.clone()), (128, vec![128, 64]));
+        assert_eq!(c.net.conv_filters, [5, 10]);
+    }
+
+    #[test]
+    fn bad_configs_name_the_field() {
+        let typo = MINIMAL.replace("total_steps", "total_step");
+        assert!(TrainConfig::from_toml(&typo)
+            .unwrap_err()
+            .contains("total_step"));
+        let skill = MINIMAL.replace("\"srl\"", "\"skill\"");
+        assert!(TrainConfig::from_toml(&skill)
+            .unwrap_err()
+            .contains("needs `skill`"));
+        let batch = format!("{MINIMAL}[ppo]\nminibatch = 5000\n");
+        assert!(TrainConfig::from_toml(&batch)
+            .unwrap_err()
+            .contains("ppo.minibatch"));
+    }
+}

@@ -1,0 +1,279 @@
+//! The paper's actor-critic networks in candle: a shared tanh layer, then policy and value
+//! branches of tanh layers; for visual observations two stride-2 5×5 convolutions and a dense
+//! layer on the depth image first, their features concatenated with the kinematic values.
+//!
+//! Weights are drawn from a seeded ChaCha8 RNG (candle's CPU RNG cannot be seeded), so the
+//! same run seed gives the same network.
+
+use std::collections::BTreeMap;
+
+use candle_core::{DType, Device, Result, Tensor, Var, D};
+use candle_nn::{Conv2d, Conv2dConfig, Linear, Module};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use super::config::NetConfig;
+use super::env::ActionSpace;
+use pirate_sim::env::KINEMATIC_LEN;
+
+/// The named trainable variables of a network, in a stable order.
+#[derive(Default)]
+pub struct Params {
+    vars: BTreeMap<String, Var>,
+}
+
+impl Params {
+    /// Creates a variable from values.
+    fn add(&mut self, name: &str, shape: &[usize], values: Vec<f32>) -> Result<Tensor> {
+        let var = Var::from_tensor(&Tensor::from_vec(values, shape, &Device::Cpu)?)?;
+        let t = var.as_tensor().clone();
+        self.vars.insert(name.to_string(), var);
+        Ok(t)
+    }
+
+    /// All variables by name.
+    pub fn vars(&self) -> &BTreeMap<String, Var> {
+        &self.vars
+    }
+
+    /// Their current values, by name (for checkpoints).
+    pub fn tensors(&self) -> std::collections::HashMap<String, Tensor> {
+        self.vars
+            .iter()
+            .map(|(k, v)| (k.clone(), v.as_tensor().copy().expect("copy a CPU tensor")))
+            .collect()
+    }
+
+    /// Overwrites every variable from `values`; names and shapes must match.
+    pub fn load(&self, values: &std::collections::HashMap<String, Tensor>) -> Result<()> {
+        for (name, var) in &self.vars {
+            let t = values
+                .get(name)
+                .ok_or_else(|| candle_core::Error::Msg(format!("checkpoint lacks `{name}`")))?;
+            var.set(t)?;
+        }
+        Ok(())
+    }
+}
+
+/// A dense layer with normal weights of std `gain / sqrt(inputs)` and zero bias.
+fn dense(
+    p: &mut Params,
+    rng: &mut ChaCha8Rng,
+    name: &str,
+    i: usize,
+    o: usize,
+    gain: f32,
+) -> Result<Linear> {
+    let normal = Normal::new(0.0, gain / (i as f32).sqrt()).expect("valid std");
+    let w: Vec<f32> = (0..i * o).map(|_| normal.sample(rng)).collect();
+    let w = p.add(&format!("{name}.weight"), &[o, i], w)?;
+    let b = p.add(&format!("{name}.bias"), &[o], vec![0.0; o])?;
+    Ok(Linear::new(w, Some(b)))
+}
+
+fn conv(p: &mut Params, rng: &mut ChaCha8Rng, name: &str, i: usize, o: usize) -> Result<Conv2d> {
+    let fan_in = i * KERNEL * KERNEL;
+    let normal = Normal::new(0.0, (2.0 / fan_in as f32).sqrt()).expect("valid std");
+    let w: Vec<f32> = (0..o * fan_in).map(|_| normal.sample(rng)).collect();
+    let w = p.add(&format!("{name}.weight"), &[o, i, KERNEL, KERNEL], w)?;
+    let b = p.add(&format!("{name}.bias"), &[o], vec![0.0; o])?;
+    let cfg = Conv2dConfig {
+        stride: STRIDE,
+        ..Default::default()
+    };
+    Ok(Conv2d::new(w, Some(b), cfg))
+}
+
+/// Kernel size of both convolutions (the paper's 5×5).
+pub const KERNEL: usize = 5;
+/// Stride of both convolutions (the paper's 2).
+pub const STRIDE: usize = 2;
+
+/// Output side of a valid stride-2 5×5 convolution.
+pub fn conv_out(side: usize) -> usize {
+    (side - KERNEL) / STRIDE + 1
+}
+
+/// The depth-image encoder of the visual network.
+pub struct Encoder {
+    /// Depth image width and height.
+    pub size: (usize, usize),
+    /// First convolution (1 → filters[0]), ReLU.
+    pub conv1: Conv2d,
+    /// Second convolution (filters[0] → filters[1]), ReLU.
+    pub conv2: Conv2d,
+    /// Dense layer on the flattened features, ReLU.
+    pub dense: Linear,
+}
+
+/// A policy head (Gaussian mean and log std, or categorical logits) and a value head.
+pub struct ActorCritic {
+    /// Observation length.
+    pub obs_len: usize,
+    /// The action space.
+    pub space: ActionSpace,
+    /// The depth encoder (visual observations).
+    pub encoder: Option<Encoder>,
+    /// The shared tanh layer.
+    pub trunk: Linear,
+    /// The policy branch's tanh layers.
+    pub pi: Vec<Linear>,
+    /// The value branch's tanh layers.
+    pub vf: Vec<Linear>,
+    /// Gaussian mean or logits.
+    pub pi_out: Linear,
+    /// State value.
+    pub vf_out: Linear,
+    /// State-independent Gaussian log std (continuous spaces).
+    pub log_std: Option<Tensor>,
+    /// All trainable variables.
+    pub params: Params,
+}
+
+impl ActorCritic {
+    /// A fresh network for observations of `obs_len` (kinematic, or kinematic followed by a
+    /// `depth` image), seeded by `seed`.
+    pub fn new(
+        obs_len: usize,
+        depth: Option<(usize, usize)>,
+        space: ActionSpace,
+        net: &NetConfig,
+        init_log_std: f32,
+        seed: u64,
+    ) -> Result<Self> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6e65_7477);
+        let mut p = Params::default();
+        let (encoder, trunk_in) = match depth {
+            Some((w, h)) => {
+                if w < KERNEL + STRIDE || h < KERNEL + STRIDE || obs_len != KINEMATIC_LEN + w * h {
+                    return Err(candle_core::Error::Msg(format!(
+                        "visual network: a {w}×{h} image and {obs_len} observation values do not fit"
+                    )));
+                }
+                let [f1, f2] = net.conv_filters;
+                let conv1 = conv(&mut p, &mut rng, "conv1", 1, f1)?;
+                let conv2 = conv(&mut p, &mut rng, "conv2", f1, f2)?;
+                let flat = f2 * conv_out(conv_out(w)) * conv_out(conv_out(h));
+                let dense = dense(
+                    &mut p,
+                    &mut rng,
+                    "conv_dense",
+                    flat,
+                    net.conv_dense,
+                    2f32.sqrt(),
+                )?;
+                let encoder = Encoder {
+                    size: (w, h),
+                    conv1,
+                    conv2,
+                    dense,
+                };
+                (Some(encoder), KINEMATIC_LEN + net.conv_dense)
+            }
+            None => (None, obs_len),
+        };
+        let trunk = dense(&mut p, &mut rng, "trunk", trunk_in, net.trunk, 1.0)?;
+        let branch = |p: &mut Params, rng: &mut ChaCha8Rng, tag: &str| -> Result<Vec<Linear>> {
+            let mut width = net.trunk;
+            let mut layers = Vec::new();
+            for (k, w) in net.branch.iter().enumerate() {
+                layers.push(dense(p, rng, &format!("{tag}{k}"), width, *w, 1.0)?);
+                width = *w;
+            }
+            Ok(layers)
+        };
+        let pi = branch(&mut p, &mut rng, "pi")?;
+        let vf = branch(&mut p, &mut rng, "vf")?;
+        let last = net.branch.last().copied().unwrap_or(net.trunk);
+        let pi_out = dense(&mut p, &mut rng, "pi_out", last, space.width(), 0.01)?;
+        let vf_out = dense(&mut p, &mut rng, "vf_out", last, 1, 1.0)?;
+        let log_std = match space {
+            ActionSpace::Continuous { ref mask } => {
+                Some(p.add("log_std", &[mask.len()], vec![init_log_std; mask.len()])?)
+            }
+            ActionSpace::Discrete(_) => None,
+        };
+        Ok(Self {
+            obs_len,
+            space,
+            encoder,
+            trunk,
+            pi,
+            vf,
+            pi_out,
+            vf_out,
+            log_std,
+            params: p,
+        })
+    }
+
+    /// The trunk's input: the observation itself, or the kinematic part followed by the
+    /// depth features.
+    fn features(&self, x: &Tensor) -> Result<Tensor> {
+        let Some(e) = &self.encoder else {
+            return Ok(x.clone());
+        };
+        let b = x.dim(0)?;
+        let (w, h) = e.size;
+        let kin = x.narrow(1, 0, KINEMATIC_LEN)?;
+        let img = x.narrow(1, KINEMATIC_LEN, w * h)?.reshape((b, 1, h, w))?;
+        let f = e.conv1.forward(&img)?.relu()?;
+        let f = e.conv2.forward(&f)?.relu()?.flatten_from(1)?;
+        let f = e.dense.forward(&f)?.relu()?;
+        Tensor::cat(&[kin, f], 1)
+    }
+
+    /// Policy head (`[B, A]`: Gaussian mean or logits) and value (`[B]`) of a batch of
+    /// normalised observations `[B, obs_len]`.
+    pub fn forward(&self, x: &Tensor) -> Result<(Tensor, Tensor)> {
+        let t = self.trunk.forward(&self.features(x)?)?.tanh()?;
+        let (mut a, mut v) = (t.clone(), t);
+        for l in &self.pi {
+            a = l.forward(&a)?.tanh()?;
+        }
+        for l in &self.vf {
+            v = l.forward(&v)?.tanh()?;
+        }
+        Ok((
+            self.pi_out.forward(&a)?,
+            self.vf_out.forward(&v)?.squeeze(1)?,
+        ))
+    }
+
+    /// Log-probabilities (`[B]`) of `actions` (`[B, A]` values, or `[B, 1]` choice indices as
+    /// f32) under the head, and the entropy per sample (`[B]`); masked components are left out.
+    pub fn log_prob_entropy(&self, head: &Tensor, actions: &Tensor) -> Result<(Tensor, Tensor)> {
+        match &self.space {
+            ActionSpace::Continuous { mask } => {
+                let log_std = self
+                    .log_std
+                    .as_ref()
+                    .expect("continuous nets have a log std");
+                let m: Vec<f32> = mask.iter().map(|on| f32::from(u8::from(*on))).collect();
+                let m = Tensor::from_vec(m, (1, mask.len()), &Device::Cpu)?;
+                let ls = log_std.unsqueeze(0)?;
+                let z = actions.broadcast_sub(head)?.broadcast_div(&ls.exp()?)?;
+                let half_ln_2pi = 0.5 * (2.0 * std::f64::consts::PI).ln();
+                let per = (z.sqr()? * -0.5)?
+                    .broadcast_sub(&ls)?
+                    .affine(1.0, -half_ln_2pi)?;
+                let logp = per.broadcast_mul(&m)?.sum(1)?;
+                let ent = ls
+                    .affine(1.0, 0.5 + half_ln_2pi)?
+                    .broadcast_mul(&m)?
+                    .sum(1)?;
+                let ent = ent.broadcast_as(logp.shape())?.contiguous()?;
+                Ok((logp, ent))
+            }
+            ActionSpace::Discrete(_) => {
+                let logp_all = candle_nn::ops::log_softmax(head, D::Minus1)?;
+                let idx = actions.to_dtype(DType::U32)?;
+                let logp = logp_all.gather(&idx, 1)?.squeeze(1)?;
+                let ent = (logp_all.exp()? * &logp_all)?.sum(1)?.neg()?;
+                Ok((logp, ent))
+            }
+        }
+    }
+}

@@ -1,0 +1,159 @@
+//! Learning-curve plots like the paper's figures: for each labelled group of runs (one run
+//! per seed), the mean of a `curve.csv` column over the seeds against environment steps,
+//! with a ±1 std band, drawn to a PNG with plotters.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+/// Where the plot's font is looked for (Debian `fonts-dejavu-core`).
+pub const FONT_PATHS: [&str; 2] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+];
+
+fn register_font() -> Result<(), String> {
+    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        let bytes = FONT_PATHS
+            .iter()
+            .find_map(|p| std::fs::read(p).ok())
+            .ok_or_else(|| {
+                format!(
+                    "no font for the plot: install fonts-dejavu-core ({})",
+                    FONT_PATHS[0]
+                )
+            })?;
+        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+            .map_err(|_| "the DejaVu font could not be read".to_string())
+    })
+    .clone()
+}
+
+/// One curve's points: `(steps, value)` per update, from a `curve.csv`.
+pub fn read_curve(path: &Path, column: &str) -> Result<Vec<(f64, f64)>, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let find = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| format!("{}: no column `{name}`", path.display()))
+    };
+    let (xs, ys) = (find("steps")?, find(column)?);
+    Ok(lines
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            Some((f.get(xs)?.parse().ok()?, f.get(ys)?.parse().ok()?))
+        })
+        .collect())
+}
+
+/// Mean and std over runs, update by update, as far as the shortest run goes.
+pub fn mean_std(runs: &[Vec<(f64, f64)>]) -> Vec<(f64, f64, f64)> {
+    let n = runs.iter().map(Vec::len).min().unwrap_or(0);
+    (0..n)
+        .map(|i| {
+            let k = runs.len() as f64;
+            let x = runs.iter().map(|r| r[i].0).sum::<f64>() / k;
+            let m = runs.iter().map(|r| r[i].1).sum::<f64>() / k;
+            let var = runs.iter().map(|r| (r[i].1 - m).powi(2)).sum::<f64>() / k;
+            (x, m, var.sqrt())
+        })
+        .collect()
+}
+
+/// A labelled group of run directories (one per seed).
+pub struct Group {
+    /// Legend label.
+    pub label: String,
+    /// Run directories, each holding a `curve.csv`.
+    pub runs: Vec<PathBuf>,
+}
+
+/// Draws `column` of every group (mean ± std over its runs) against steps into `out`.
+pub fn plot(groups: &[Group], column: &str, title: &str, out: &Path) -> Result<(), String> {
+    register_font()?;
+    let mut series = Vec::new();
+    for g in groups {
+        let runs = g
+            .runs
+            .iter()
+            .map(|r| read_curve(&r.join(super::run::CURVE_FILE), column))
+            .collect::<Result<Vec<_>, _>>()?;
+        series.push((g.label.clone(), mean_std(&runs)));
+    }
+    let points = series.iter().flat_map(|(_, s)| s.iter());
+    let (mut x_max, mut y_min, mut y_max) = (1.0f64, f64::INFINITY, f64::NEG_INFINITY);
+    for (x, m, s) in points {
+        x_max = x_max.max(*x);
+        y_min = y_min.min(m - s);
+        y_max = y_max.max(m + s);
+    }
+    if !y_min.is_finite() {
+        return Err(format!("no `{column}` values to plot"));
+    }
+    if y_max - y_min < 1e-6 {
+        y_max += 0.5;
+        y_min -= 0.5;
+    }
+    let draw = || -> Result<(), Box<dyn std::error::Error>> {
+        let root = BitMapBackend::new(out, (900, 560)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 22))
+            .margin(16)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0..x_max, y_min..y_max)?;
+        chart
+            .configure_mesh()
+            .x_desc("environment steps")
+            .y_desc(column.replace('_', " "))
+            .draw()?;
+        for (k, (label, s)) in series.iter().enumerate() {
+            let colour = Palette99::pick(k).to_rgba();
+            let mut band: Vec<(f64, f64)> = s.iter().map(|(x, m, sd)| (*x, m + sd)).collect();
+            band.extend(s.iter().rev().map(|(x, m, sd)| (*x, m - sd)));
+            chart.draw_series(std::iter::once(Polygon::new(
+                band,
+                colour.mix(0.2).filled(),
+            )))?;
+            chart
+                .draw_series(LineSeries::new(
+                    s.iter().map(|(x, m, _)| (*x, *m)),
+                    colour.stroke_width(2),
+                ))?
+                .label(label.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+        Ok(())
+    };
+    draw().map_err(|e| format!("cannot draw {}: {e}", out.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_and_std_over_seeds() {
+        let a = vec![(10.0, 1.0), (20.0, 3.0), (30.0, 9.0)];
+        let b = vec![(10.0, 3.0), (20.0, 5.0)];
+        let s = mean_std(&[a, b]);
+        assert_eq!(s, vec![(10.0, 2.0, 1.0), (20.0, 4.0, 1.0)]);
+    }
+}

@@ -1,0 +1,265 @@
+//! A training run from its configuration to its outputs: builds the environments of the
+//! regime, resumes from the run directory's checkpoint if there is one, updates until
+//! `total_steps`, appends the learning curve (`curve.csv`), checkpoints, and exports the ONNX
+//! model with its card.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use pirate_sim::env::{EnvConfig, RewardWeights, StateSet};
+
+use super::checkpoint;
+use super::config::{Regime, TrainConfig};
+use super::env::{MasterEnv, PipeEnv, TrainEnv};
+use super::export;
+use super::ppo::{Trainer, UpdateStats};
+use crate::executor::SkillSet;
+use crate::onnx::card::{DepthSize, ModelCard, Role, Training, SCRIPTED};
+use crate::registry;
+use crate::skill::Skill;
+
+/// Header of `curve.csv`.
+pub const CURVE_HEADER: &str = "update,steps,wall_s,episodes,mean_reward,mean_distance_m,success_rate,policy_loss,value_loss,entropy,approx_kl,clip_frac,steps_per_s";
+
+/// File of the learning curve in a run directory.
+pub const CURVE_FILE: &str = "curve.csv";
+
+/// The environment configuration a run's `[env]` section describes.
+pub fn env_config(config: &TrainConfig) -> EnvConfig {
+    let e = &config.env;
+    EnvConfig {
+        state_set: e.state_set,
+        max_steps: e.max_steps,
+        reward: RewardWeights {
+            progress: e.progress_weight,
+            clamping: e.clamping_weight,
+            camera_alignment: e.camera_alignment_weight,
+        },
+        camera: e.camera(),
+        ..EnvConfig::default()
+    }
+}
+
+/// The depth image size of a visual run.
+pub fn depth_size(config: &TrainConfig) -> Option<DepthSize> {
+    (config.env.state_set == StateSet::Visual).then(|| {
+        let c = config.env.camera();
+        DepthSize {
+            width: c.width,
+            height: c.height,
+        }
+    })
+}
+
+/// The frozen skills a master trains over: the scripted ones, or the skill agents
+/// `PREFIX-clamp-drive`, `PREFIX-enter-turn`, `PREFIX-exit-turn` of the registry.
+pub fn frozen_skills(from: &str) -> Result<SkillSet, String> {
+    if from == SCRIPTED {
+        return registry::skills("scripted").map_err(|e| e.to_string());
+    }
+    let one = |s: Skill| -> Result<Box<dyn crate::Policy>, String> {
+        let name = format!("{from}-{}", s.name());
+        let set = registry::skills(&name).map_err(|e| e.to_string())?;
+        Ok(set.into_iter().nth(s.index()).expect("three skills"))
+    };
+    let [a, b, c] = Skill::ALL;
+    Ok([one(a)?, one(b)?, one(c)?])
+}
+
+/// The environments of a run, one per `num_envs`.
+pub fn build_envs(config: &TrainConfig) -> Result<Vec<Box<dyn TrainEnv>>, String> {
+    let env = env_config(config);
+    (0..config.num_envs)
+        .map(|_| -> Result<Box<dyn TrainEnv>, String> {
+            Ok(match config.regime {
+                Regime::Srl => Box::new(PipeEnv::new(&config.env.scenarios, &env, None)?),
+                Regime::Skill => Box::new(PipeEnv::new(&config.env.scenarios, &env, config.skill)?),
+                Regime::Master => {
+                    let from = config.skills_from.as_deref().unwrap_or("scripted");
+                    Box::new(MasterEnv::new(
+                        &config.env.scenarios,
+                        &env,
+                        frozen_skills(from)?,
+                    )?)
+                }
+            })
+        })
+        .collect()
+}
+
+/// A trainer for `config`, resumed from `run_dir` if it holds a checkpoint; also returns the
+/// wall time trained so far.
+pub fn trainer(config: &TrainConfig, run_dir: &Path) -> Result<(Trainer, f64), String> {
+    let depth = depth_size(config).map(|d| (d.width, d.height));
+    let mut t = Trainer::new(config.clone(), build_envs(config)?, depth)?;
+    let wall = if checkpoint::exists(run_dir) {
+        checkpoint::load(&mut t, run_dir)?
+    } else {
+        0.0
+    };
+    Ok((t, wall))
+}
+
+fn csv_value(v: f32) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        String::new()
+    }
+}
+
+/// One `curve.csv` row.
+pub fn curve_row(s: &UpdateStats, wall_s: f64) -> String {
+    format!(
+        "{},{},{:.1},{},{},{},{},{},{},{},{},{},{}",
+        s.update,
+        s.steps,
+        wall_s,
+        s.episodes,
+        csv_value(s.mean_reward),
+        csv_value(s.mean_distance_m),
+        csv_value(s.success_rate),
+        csv_value(s.policy_loss),
+        csv_value(s.value_loss),
+        csv_value(s.entropy),
+        csv_value(s.approx_kl),
+        csv_value(s.clip_frac),
+        csv_value(s.steps_per_s),
+    )
+}
+
+/// Keeps the header and the rows of updates up to `updates` (rows written after the last
+/// checkpoint are dropped on resume, since those updates are redone).
+fn trim_curve(path: &Path, updates: u64) -> Result<(), String> {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let mut out = String::from(CURVE_HEADER);
+    out.push('\n');
+    for line in text.lines().skip(1) {
+        let update: u64 = line
+            .split(',')
+            .next()
+            .and_then(|u| u.parse().ok())
+            .unwrap_or(u64::MAX);
+        if update <= updates {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    std::fs::write(path, out).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// What a finished run produced.
+#[derive(Debug)]
+pub struct RunOutcome {
+    /// Environment steps trained.
+    pub steps: u64,
+    /// Wall time over all sessions of the run (s).
+    pub wall_s: f64,
+    /// The exported card, when `models_dir` was given.
+    pub card: Option<PathBuf>,
+}
+
+/// Runs (or resumes) `config` in `run_dir` until `total_steps` or until `stop()` says so;
+/// `on_update` sees each update's stats. When finished and `export_to` is given, exports the
+/// model and its card there, recording `command` in the card.
+pub fn train(
+    config: &TrainConfig,
+    run_dir: &Path,
+    export_to: Option<&Path>,
+    command: &str,
+    config_ref: &str,
+    mut on_update: impl FnMut(&UpdateStats, f64),
+    stop: impl Fn() -> bool,
+) -> Result<RunOutcome, String> {
+    std::fs::create_dir_all(run_dir)
+        .map_err(|e| format!("cannot create {}: {e}", run_dir.display()))?;
+    let (mut t, wall_before) = trainer(config, run_dir)?;
+    let curve = run_dir.join(CURVE_FILE);
+    trim_curve(&curve, t.updates)?;
+    let started = Instant::now();
+    let wall = || wall_before + started.elapsed().as_secs_f64();
+    while !t.finished() && !stop() {
+        let stats = t.update()?;
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&curve)
+            .map_err(|e| format!("cannot open {}: {e}", curve.display()))?;
+        writeln!(f, "{}", curve_row(&stats, wall())).map_err(|e| e.to_string())?;
+        on_update(&stats, wall());
+        if t.updates.is_multiple_of(config.checkpoint_every) {
+            checkpoint::save(&t, wall(), run_dir)?;
+        }
+    }
+    checkpoint::save(&t, wall(), run_dir)?;
+    let card = match (export_to, t.finished()) {
+        (Some(dir), true) => Some(export_model(&t, dir, command, config_ref, wall())?),
+        _ => None,
+    };
+    Ok(RunOutcome {
+        steps: t.steps,
+        wall_s: wall(),
+        card,
+    })
+}
+
+/// Writes `NAME.onnx` and `NAME.json` for the trainer's network into `dir`.
+pub fn export_model(
+    t: &Trainer,
+    dir: &Path,
+    command: &str,
+    config_ref: &str,
+    wall_s: f64,
+) -> Result<PathBuf, String> {
+    let c = &t.config;
+    let role = match c.regime {
+        Regime::Srl => Role::Flat,
+        Regime::Skill => Role::Skill,
+        Regime::Master => Role::Master,
+    };
+    let skills = match (c.regime, c.skills_from.as_deref()) {
+        (Regime::Master, Some(from)) => Some(
+            Skill::ALL
+                .iter()
+                .map(|s| {
+                    let source = if from == SCRIPTED {
+                        from.to_string()
+                    } else {
+                        format!("{from}-{}", s.name())
+                    };
+                    (s.name().to_string(), source)
+                })
+                .collect(),
+        ),
+        _ => None,
+    };
+    let card = ModelCard {
+        name: c.name.clone(),
+        role,
+        skill: c.skill,
+        state_set: c.env.state_set,
+        obs_len: t.net.obs_len,
+        depth: depth_size(c),
+        training: Training {
+            command: command.to_string(),
+            seed: c.seed,
+            steps: t.steps,
+            config: config_ref.to_string(),
+        },
+        skills,
+        notes: Some(format!(
+            "PPO in pirate-policies (candle), {} updates, {:.0} s wall time on {} envs.",
+            t.updates, wall_s, c.num_envs
+        )),
+    };
+    let model = export::to_onnx(&t.net, &t.norm)?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let onnx = dir.join(format!("{}.onnx", c.name));
+    std::fs::write(&onnx, prost::Message::encode_to_vec(&model))
+        .map_err(|e| format!("cannot write {}: {e}", onnx.display()))?;
+    let card_path = dir.join(format!("{}.json", c.name));
+    let json = serde_json::to_string_pretty(&card).map_err(|e| e.to_string())?;
+    std::fs::write(&card_path, json + "\n")
+        .map_err(|e| format!("cannot write {}: {e}", card_path.display()))?;
+    Ok(card_path)
+}

@@ -1,0 +1,304 @@
+//! Environments stepped in parallel, one worker thread each, with automatic reset, episode
+//! statistics, seeded episodes and exact restore: a worker logs the actions of its running
+//! episode, and a resumed run replays them (the simulation is deterministic).
+
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::thread::JoinHandle;
+
+use serde::{Deserialize, Serialize};
+
+use super::env::{EnvStep, TrainEnv};
+
+/// Statistics of a finished episode.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeStats {
+    /// Sum of rewards.
+    pub reward: f32,
+    /// Steps of the trained policy.
+    pub steps: u32,
+    /// Distance along the pipe from its entry at the end (m).
+    pub distance_m: f32,
+    /// Whether the goal was reached.
+    pub success: bool,
+}
+
+/// One env's step as the trainer sees it.
+#[derive(Clone, Debug)]
+pub struct Stepped {
+    /// The next observation (the first of a new episode if this one ended).
+    pub obs: Vec<f32>,
+    /// Reward of the step.
+    pub reward: f32,
+    /// The episode ended for good.
+    pub terminated: bool,
+    /// The episode was cut by its step limit: the last observation, to bootstrap from.
+    pub truncated_obs: Option<Vec<f32>>,
+    /// The finished episode, if one ended.
+    pub episode: Option<EpisodeStats>,
+}
+
+/// A worker's running episode, enough to rebuild it exactly.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SlotState {
+    /// Episodes this env has started.
+    pub episode: u64,
+    /// Actions of the running episode so far.
+    pub actions: Vec<Vec<f32>>,
+}
+
+/// The seed of episode `episode` of env `index` in a run seeded `run_seed`: distinct per env
+/// and episode, and never below 1000 (the evaluation seeds stay unseen).
+pub fn episode_seed(run_seed: u64, offset: u64, index: usize, episode: u64) -> u64 {
+    let mut z = run_seed
+        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add((index as u64) << 40)
+        .wrapping_add(episode)
+        .wrapping_add(offset);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    1000 + (z ^ (z >> 31)) % 1_000_000_000
+}
+
+struct Slot {
+    env: Box<dyn TrainEnv>,
+    index: usize,
+    run_seed: u64,
+    offset: u64,
+    state: SlotState,
+    reward: f32,
+    obs: Vec<f32>,
+}
+
+impl Slot {
+    fn begin(&mut self) -> Vec<f32> {
+        self.state.episode += 1;
+        self.state.actions.clear();
+        self.reward = 0.0;
+        let seed = episode_seed(self.run_seed, self.offset, self.index, self.state.episode);
+        self.obs = self.env.reset(seed);
+        self.obs.clone()
+    }
+
+    fn step(&mut self, action: Vec<f32>) -> Stepped {
+        let EnvStep {
+            obs,
+            reward,
+            terminated,
+            truncated,
+            distance_m,
+            success,
+        } = self.env.step(&action);
+        self.state.actions.push(action);
+        self.reward += reward;
+        if !(terminated || truncated) {
+            self.obs = obs.clone();
+            return Stepped {
+                obs,
+                reward,
+                terminated,
+                truncated_obs: None,
+                episode: None,
+            };
+        }
+        let episode = EpisodeStats {
+            reward: self.reward,
+            steps: self.state.actions.len() as u32,
+            distance_m,
+            success,
+        };
+        Stepped {
+            obs: self.begin(),
+            reward,
+            terminated,
+            truncated_obs: (truncated && !terminated).then_some(obs),
+            episode: Some(episode),
+        }
+    }
+
+    fn restore(&mut self, state: SlotState) -> Vec<f32> {
+        let seed = episode_seed(self.run_seed, self.offset, self.index, state.episode);
+        self.obs = self.env.reset(seed);
+        self.reward = 0.0;
+        for a in &state.actions {
+            let s = self.env.step(a);
+            self.reward += s.reward;
+            self.obs = s.obs;
+        }
+        self.state = state;
+        self.obs.clone()
+    }
+}
+
+enum Request {
+    Step(Vec<f32>),
+    Restore(SlotState),
+    State,
+}
+
+enum Reply {
+    Stepped(Box<Stepped>),
+    Obs(Vec<f32>),
+    State(SlotState),
+}
+
+struct Worker {
+    tx: Sender<Request>,
+    rx: Receiver<Reply>,
+    handle: Option<JoinHandle<()>>,
+}
+
+/// `n` environments on `n` threads.
+pub struct VecEnv {
+    workers: Vec<Worker>,
+    obs: Vec<Vec<f32>>,
+    obs_len: usize,
+}
+
+impl VecEnv {
+    /// Starts one worker per env and begins each env's first episode.
+    pub fn new(envs: Vec<Box<dyn TrainEnv>>, run_seed: u64, offset: u64) -> Self {
+        let obs_len = envs.first().map_or(0, |e| e.obs_len());
+        let mut workers = Vec::new();
+        let mut obs = Vec::new();
+        for (index, env) in envs.into_iter().enumerate() {
+            let (tx, req_rx) = channel::<Request>();
+            let (rep_tx, rx) = channel::<Reply>();
+            let mut slot = Slot {
+                env,
+                index,
+                run_seed,
+                offset,
+                state: SlotState {
+                    episode: 0,
+                    actions: Vec::new(),
+                },
+                reward: 0.0,
+                obs: Vec::new(),
+            };
+            let handle = std::thread::Builder::new()
+                .name(format!("train-env-{index}"))
+                .spawn(move || {
+                    let first = slot.begin();
+                    if rep_tx.send(Reply::Obs(first)).is_err() {
+                        return;
+                    }
+                    while let Ok(req) = req_rx.recv() {
+                        let reply = match req {
+                            Request::Step(a) => Reply::Stepped(Box::new(slot.step(a))),
+                            Request::Restore(s) => Reply::Obs(slot.restore(s)),
+                            Request::State => Reply::State(slot.state.clone()),
+                        };
+                        if rep_tx.send(reply).is_err() {
+                            return;
+                        }
+                    }
+                })
+                .expect("spawn an env worker");
+            let worker = Worker {
+                tx,
+                rx,
+                handle: Some(handle),
+            };
+            match worker.rx.recv() {
+                Ok(Reply::Obs(o)) => obs.push(o),
+                _ => panic!("env worker {index} died while starting"),
+            }
+            workers.push(worker);
+        }
+        Self {
+            workers,
+            obs,
+            obs_len,
+        }
+    }
+
+    /// Number of environments.
+    pub fn len(&self) -> usize {
+        self.workers.len()
+    }
+
+    /// Whether there are no environments.
+    pub fn is_empty(&self) -> bool {
+        self.workers.is_empty()
+    }
+
+    /// Observation length.
+    pub fn obs_len(&self) -> usize {
+        self.obs_len
+    }
+
+    /// The current observation of every env.
+    pub fn obs(&self) -> &[Vec<f32>] {
+        &self.obs
+    }
+
+    fn ask(&self, k: usize) -> Reply {
+        self.workers[k]
+            .rx
+            .recv()
+            .unwrap_or_else(|_| panic!("env worker {k} died"))
+    }
+
+    /// Steps every env with its action (all in parallel).
+    pub fn step(&mut self, actions: Vec<Vec<f32>>) -> Vec<Stepped> {
+        for (w, a) in self.workers.iter().zip(actions) {
+            w.tx.send(Request::Step(a)).expect("env worker alive");
+        }
+        let out: Vec<Stepped> = (0..self.workers.len())
+            .map(|k| match self.ask(k) {
+                Reply::Stepped(s) => *s,
+                _ => unreachable!("a step request gets a step reply"),
+            })
+            .collect();
+        for (o, s) in self.obs.iter_mut().zip(&out) {
+            o.clone_from(&s.obs);
+        }
+        out
+    }
+
+    /// Every env's running episode.
+    pub fn state(&self) -> Vec<SlotState> {
+        for w in &self.workers {
+            w.tx.send(Request::State).expect("env worker alive");
+        }
+        (0..self.workers.len())
+            .map(|k| match self.ask(k) {
+                Reply::State(s) => s,
+                _ => unreachable!("a state request gets a state reply"),
+            })
+            .collect()
+    }
+
+    /// Rebuilds every env's running episode from [`VecEnv::state`]'s output.
+    pub fn restore(&mut self, states: Vec<SlotState>) -> Result<(), String> {
+        if states.len() != self.workers.len() {
+            return Err(format!(
+                "the checkpoint has {} envs, the run {}",
+                states.len(),
+                self.workers.len()
+            ));
+        }
+        for (w, s) in self.workers.iter().zip(states) {
+            w.tx.send(Request::Restore(s)).expect("env worker alive");
+        }
+        for k in 0..self.workers.len() {
+            match self.ask(k) {
+                Reply::Obs(o) => self.obs[k] = o,
+                _ => unreachable!("a restore request gets an observation"),
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Drop for VecEnv {
+    fn drop(&mut self) {
+        for w in &mut self.workers {
+            let (tx, _) = channel();
+            drop(std::mem::replace(&mut w.tx, tx));
+            if let Some(h) = w.handle.take() {
+                let _ = h.join();
+            }
+        }
+    }
+}

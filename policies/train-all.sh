@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Trains every learned agent of the README's tables and the state-set study, in order, each
+# resumable: run it again after an interruption and every run continues from its checkpoint
+# (finished runs are skipped). Models and cards go to policies/models/, run directories
+# (checkpoints, curve.csv) to runs/, logs to runs/logs/.
+#
+#   bash policies/train-all.sh            # uses `cargo run --release`
+#   PIRATE_BIN=/path/to/pirate bash policies/train-all.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BIN=${PIRATE_BIN:-"cargo run --release --"}
+mkdir -p runs/logs
+
+train() { # config [seed] [extra args…]
+    local name=$1 seed=${2:-1}
+    shift 2 || shift $#
+    echo "== $name seed $seed ($(date -u +%H:%M:%S))"
+    $BIN train --config "policies/configs/$name.toml" --seed "$seed" "$@" \
+        > "runs/logs/$name-seed-$seed.log" 2>&1
+    tail -n 2 "runs/logs/$name-seed-$seed.log"
+}
+
+# The comparison table's agents (exported to policies/models/).
+train srl-kinematic 1
+train hrl-visual-clamp-drive 1
+train hrl-visual-enter-turn 1
+train hrl-visual-exit-turn 1
+train hrl-visual 1
+train srl-visual 1
+
+# The state-set study (paper Fig. 5): curves only, two seeds each.
+for seed in 1 2; do
+    for c in fig5-kinematic-static fig5-kinematic-dynamic fig5-visual-static fig5-visual-dynamic; do
+        train "$c" "$seed" --no-export
+    done
+done
+echo "== done ($(date -u +%H:%M:%S))"

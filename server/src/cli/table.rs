@@ -1,0 +1,182 @@
+//! `pirate table`: the paper's comparison as one Markdown table — each agent on the
+//! evaluation pipe (distance, success) and on unseen `dynamic-5-junction` networks (success
+//! rate), the same under sensor noise, and the human operators' trials from the study
+//! database.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use pirate_policies::eval::{evaluate_with_noise, EvalReport};
+use pirate_sim::scenario;
+use pirate_sim::sensors::NoiseConfig;
+
+use crate::study::StudyDb;
+
+/// Arguments of `pirate table`.
+#[derive(clap::Args, Debug)]
+pub struct TableArgs {
+    /// Agents to compare, in row order.
+    #[arg(long, value_delimiter = ',', default_value = "scripted,naive-drive")]
+    pub agents: Vec<String>,
+    /// The evaluation pipe (one episode, seed 0).
+    #[arg(long, default_value = "eval-5-junction")]
+    pub eval_scenario: String,
+    /// The generator of unseen networks.
+    #[arg(long, default_value = "dynamic-5-junction")]
+    pub dynamic_scenario: String,
+    /// Unseen networks per agent (seeds 0, 1, …; training never uses seeds below 1000).
+    #[arg(long, default_value_t = 50)]
+    pub episodes: u32,
+    /// Sensor-noise levels of the robustness table (× a typical sensor error per channel).
+    #[arg(long, value_delimiter = ',', default_value = "1,3")]
+    pub noise: Vec<f32>,
+    /// Unseen networks per agent and noise level.
+    #[arg(long, default_value_t = 10)]
+    pub noise_episodes: u32,
+    /// The study database whose human trials join the table (default: the server's).
+    #[arg(long)]
+    pub db: Option<PathBuf>,
+    /// Write the Markdown here as well as to stdout.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: the available cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+struct Row {
+    agent: String,
+    eval: EvalReport,
+    dynamic: EvalReport,
+}
+
+fn eval(
+    scenario: &str,
+    agent: &str,
+    episodes: u32,
+    noise: NoiseConfig,
+    threads: usize,
+) -> anyhow::Result<EvalReport> {
+    let sc = scenario::find(scenario).with_context(|| format!("scenario `{scenario}`"))?;
+    evaluate_with_noise(&sc, agent, episodes, 0, threads, noise, |_| {})
+        .with_context(|| format!("evaluating `{agent}` on `{scenario}`"))
+}
+
+fn row(
+    a: &TableArgs,
+    agent: &str,
+    noise: NoiseConfig,
+    dyn_eps: u32,
+    threads: usize,
+) -> anyhow::Result<Row> {
+    tracing::info!(
+        "{agent}: {} and {dyn_eps} × {}",
+        a.eval_scenario,
+        a.dynamic_scenario
+    );
+    Ok(Row {
+        agent: agent.to_string(),
+        eval: eval(&a.eval_scenario, agent, 1, noise, threads)?,
+        dynamic: eval(&a.dynamic_scenario, agent, dyn_eps, noise, threads)?,
+    })
+}
+
+fn table(a: &TableArgs, rows: &[Row], md: &mut String) {
+    let _ = writeln!(
+        md,
+        "| agent | `{}` distance (m) | `{}` success | `{}` success rate ({} unseen seeds) | mean distance (m) |",
+        a.eval_scenario,
+        a.eval_scenario,
+        a.dynamic_scenario,
+        rows.first().map_or(0, |r| r.dynamic.episodes.len())
+    );
+    md.push_str("|---|---|---|---|---|\n");
+    for r in rows {
+        let e = &r.eval.episodes[0];
+        let _ = writeln!(
+            md,
+            "| {} | {:.2} | {} | {:.2} | {:.2} |",
+            r.agent,
+            e.distance_m,
+            if e.success { "yes" } else { "no" },
+            r.dynamic.success_rate,
+            r.dynamic.mean_distance_m
+        );
+    }
+}
+
+/// Runs `pirate table`.
+pub fn run(a: TableArgs) -> anyhow::Result<()> {
+    let threads = a
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let mut md = String::new();
+    let rows = a
+        .agents
+        .iter()
+        .map(|agent| row(&a, agent, NoiseConfig::default(), a.episodes, threads))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    md.push_str("### Without noise\n\n");
+    table(&a, &rows, &mut md);
+    let db =
+        a.db.clone()
+            .unwrap_or_else(|| super::serve::data_dir().join("study.sqlite"));
+    md.push_str("\n### Human operators (study database)\n\n");
+    match humans(&db, &a.eval_scenario) {
+        Ok(Some(line)) => md.push_str(&line),
+        Ok(None) => {
+            let _ = writeln!(
+                md,
+                "No human trials on `{}` in `{}` yet.",
+                a.eval_scenario,
+                db.display()
+            );
+        }
+        Err(e) => {
+            let _ = writeln!(
+                md,
+                "The study database `{}` could not be read: {e:#}.",
+                db.display()
+            );
+        }
+    }
+    for level in &a.noise {
+        let noise = NoiseConfig::scaled(*level);
+        let rows = a
+            .agents
+            .iter()
+            .map(|agent| row(&a, agent, noise, a.noise_episodes, threads))
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        let _ = writeln!(
+            md,
+            "\n### Sensor noise × {level} (`NoiseConfig::scaled({level})`)\n"
+        );
+        table(&a, &rows, &mut md);
+    }
+    print!("{md}");
+    if let Some(out) = &a.out {
+        std::fs::write(out, &md).with_context(|| format!("cannot write {}", out.display()))?;
+    }
+    Ok(())
+}
+
+/// The human row for `scenario`, if the database has human trials on it.
+fn humans(db: &std::path::Path, scenario: &str) -> anyhow::Result<Option<String>> {
+    if !db.exists() {
+        return Ok(None);
+    }
+    let db = StudyDb::open(db)?;
+    let results = db.results()?;
+    let human = results
+        .iter()
+        .filter(|r| r.scenario == scenario)
+        .flat_map(|r| r.controllers.iter())
+        .find(|c| c.controller == "human");
+    Ok(human.map(|h| {
+        format!(
+            "| controller | trials | best distance (m) | mean distance (m) | success rate |\n|---|---|---|---|---|\n| human | {} | {:.2} | {:.2} | {:.2} |\n",
+            h.trials, h.best_distance_m, h.mean_distance_m, h.success_rate
+        )
+    }))
+}

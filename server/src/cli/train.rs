@@ -1,0 +1,276 @@
+//! `pirate train`: PPO runs from a TOML config with a progress bar, checkpoints and resume;
+//! `pirate train plot` draws learning curves over seeds; `pirate train grid` runs the
+//! paper's Table III grid search.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressStyle};
+use pirate_policies::learn::plot::{self, Group};
+use pirate_policies::learn::run::{self, CURVE_FILE};
+use pirate_policies::learn::{TrainConfig, UpdateStats};
+
+/// Arguments of `pirate train`.
+#[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct TrainArgs {
+    /// Plot curves or run the grid search instead of one run.
+    #[command(subcommand)]
+    pub command: Option<TrainCommand>,
+    /// The run.
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// The other things `pirate train` does.
+#[derive(clap::Subcommand, Debug)]
+pub enum TrainCommand {
+    /// Plot a `curve.csv` column (mean ± std over seeds) of groups of runs to a PNG.
+    Plot(PlotArgs),
+    /// Run the paper's Table III grid (learning rate; clip × λ × entropy; batch × minibatch),
+    /// each variant for `--steps`, and print the final mean reward of each.
+    Grid(GridArgs),
+}
+
+/// One training run.
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// The run's TOML config (see `policies/configs/`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override the config's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Override the config's `total_steps`.
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Run directory (checkpoint, curve.csv); an existing checkpoint there is resumed.
+    /// Default: `runs/NAME/seed-SEED`.
+    #[arg(long)]
+    pub run_dir: Option<PathBuf>,
+    /// Where the finished model and card go (default: `policies/models`); `--no-export` skips.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Do not export when finished.
+    #[arg(long)]
+    pub no_export: bool,
+    /// Stop (checkpointed, resumable) after this many minutes.
+    #[arg(long)]
+    pub max_minutes: Option<f64>,
+}
+
+/// Arguments of `pirate train plot`.
+#[derive(clap::Args, Debug)]
+pub struct PlotArgs {
+    /// A group: `LABEL=DIR[,DIR…]`, one run directory per seed; repeat for more curves.
+    #[arg(long = "group", required = true)]
+    pub groups: Vec<String>,
+    /// The `curve.csv` column to plot.
+    #[arg(long, default_value = "mean_reward")]
+    pub column: String,
+    /// Title of the plot.
+    #[arg(long, default_value = "Learning curves")]
+    pub title: String,
+    /// The PNG to write.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Arguments of `pirate train grid`.
+#[derive(clap::Args, Debug)]
+pub struct GridArgs {
+    /// The base TOML config.
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Steps per variant.
+    #[arg(long, default_value_t = 20_000)]
+    pub steps: u64,
+    /// Directory of the variants' runs.
+    #[arg(long, default_value = "runs/grid")]
+    pub dir: PathBuf,
+}
+
+/// Runs `pirate train`.
+pub fn run(args: TrainArgs) -> anyhow::Result<()> {
+    match args.command {
+        Some(TrainCommand::Plot(p)) => plot_run(p),
+        Some(TrainCommand::Grid(g)) => grid(g),
+        None => one_run(args.run),
+    }
+}
+
+fn load(path: &Path, seed: Option<u64>, steps: Option<u64>) -> anyhow::Result<TrainConfig> {
+    let mut c = TrainConfig::load(path).map_err(anyhow::Error::msg)?;
+    if let Some(s) = seed {
+        c.seed = s;
+    }
+    if let Some(s) = steps {
+        c.total_steps = s;
+    }
+    c.validate().map_err(anyhow::Error::msg)?;
+    Ok(c)
+}
+
+/// The command line as it would be typed from the repository root.
+fn command_line() -> String {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    format!("cargo run --release -- {}", args.join(" "))
+}
+
+fn bar(total: u64) -> ProgressBar {
+    let pb = ProgressBar::new(total);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps · ETA {eta} · {msg}",
+        )
+        .expect("a valid template"),
+    );
+    pb
+}
+
+fn message(s: &UpdateStats) -> String {
+    format!(
+        "update {} · episode reward {:.2} · distance {:.2} m · {:.0} steps/s",
+        s.update, s.mean_reward, s.mean_distance_m, s.steps_per_s
+    )
+}
+
+fn one_run(args: RunArgs) -> anyhow::Result<()> {
+    let path = args
+        .config
+        .ok_or_else(|| anyhow::anyhow!("give --config FILE (or a subcommand: plot, grid)"))?;
+    let config = load(&path, args.seed, args.steps)?;
+    let run_dir = args
+        .run_dir
+        .unwrap_or_else(|| PathBuf::from(format!("runs/{}/seed-{}", config.name, config.seed)));
+    let out =
+        (!args.no_export).then(|| args.out.unwrap_or_else(|| PathBuf::from("policies/models")));
+    let deadline = args
+        .max_minutes
+        .map(|m| Instant::now() + Duration::from_secs_f64(m * 60.0));
+    tracing::info!(run = %run_dir.display(), config = %path.display(), "training {}", config.name);
+    let pb = bar(config.total_steps);
+    let outcome = run::train(
+        &config,
+        &run_dir,
+        out.as_deref(),
+        &command_line(),
+        &path.display().to_string(),
+        |s, _| {
+            pb.set_position(s.steps.min(config.total_steps));
+            pb.set_message(message(s));
+        },
+        || deadline.is_some_and(|d| Instant::now() >= d),
+    );
+    pb.finish();
+    let outcome = outcome.map_err(anyhow::Error::msg)?;
+    println!(
+        "{}: {} steps in {:.0} s of training; run directory {}",
+        config.name,
+        outcome.steps,
+        outcome.wall_s,
+        run_dir.display()
+    );
+    match outcome.card {
+        Some(card) => println!("exported {}", card.display()),
+        None if outcome.steps < config.total_steps => {
+            println!("stopped before total_steps; run the same command again to resume")
+        }
+        None => {}
+    }
+    Ok(())
+}
+
+fn plot_run(args: PlotArgs) -> anyhow::Result<()> {
+    let groups = args
+        .groups
+        .iter()
+        .map(|g| {
+            let (label, dirs) = g
+                .split_once('=')
+                .ok_or_else(|| anyhow::anyhow!("--group `{g}` is not LABEL=DIR[,DIR…]"))?;
+            Ok(Group {
+                label: label.to_string(),
+                runs: dirs.split(',').map(PathBuf::from).collect(),
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    plot::plot(&groups, &args.column, &args.title, &args.out).map_err(anyhow::Error::msg)?;
+    println!("wrote {}", args.out.display());
+    Ok(())
+}
+
+/// A grid variant: its tag and how it changes the base config.
+type Variant = (String, Box<dyn Fn(&mut TrainConfig)>);
+
+/// The paper's Table III grid: `(tag, edit)` per variant.
+fn grid_variants() -> Vec<Variant> {
+    let mut v: Vec<Variant> = Vec::new();
+    for lr in [1e-4, 1e-5, 1e-6] {
+        v.push((format!("lr-{lr:e}"), Box::new(move |c| c.ppo.lr = lr)));
+    }
+    for clip in [0.1, 0.2] {
+        for lambda in [0.99, 0.95] {
+            for ent in [0.005, 0.01] {
+                v.push((
+                    format!("clip-{clip}-lambda-{lambda}-ent-{ent}"),
+                    Box::new(move |c| {
+                        c.ppo.clip = clip;
+                        c.ppo.gae_lambda = lambda;
+                        c.ppo.entropy = ent;
+                    }),
+                ));
+            }
+        }
+    }
+    for batch in [500, 1000, 2000] {
+        for mb in [300, 100] {
+            v.push((
+                format!("batch-{batch}-mb-{mb}"),
+                Box::new(move |c| {
+                    c.ppo.train_batch = batch;
+                    c.ppo.minibatch = mb;
+                }),
+            ));
+        }
+    }
+    v
+}
+
+fn grid(args: GridArgs) -> anyhow::Result<()> {
+    let base = load(&args.config, None, Some(args.steps))?;
+    let mut rows = Vec::new();
+    for (tag, edit) in grid_variants() {
+        let mut c = base.clone();
+        edit(&mut c);
+        c.validate().map_err(anyhow::Error::msg)?;
+        let dir = args.dir.join(&tag);
+        let pb = bar(c.total_steps);
+        pb.set_prefix(tag.clone());
+        let outcome = run::train(
+            &c,
+            &dir,
+            None,
+            "",
+            "",
+            |s, _| {
+                pb.set_position(s.steps.min(c.total_steps));
+                pb.set_message(format!("{tag}: {}", message(s)));
+            },
+            || false,
+        );
+        pb.finish_and_clear();
+        outcome.map_err(anyhow::Error::msg)?;
+        let curve =
+            plot::read_curve(&dir.join(CURVE_FILE), "mean_reward").map_err(anyhow::Error::msg)?;
+        let tail: Vec<f64> = curve.iter().rev().take(5).map(|p| p.1).collect();
+        let score = tail.iter().sum::<f64>() / tail.len().max(1) as f64;
+        println!("{tag:<40} final mean reward {score:.3}");
+        rows.push((tag, score));
+    }
+    rows.sort_by(|a, b| b.1.total_cmp(&a.1));
+    if let Some((tag, score)) = rows.first() {
+        println!("best: {tag} ({score:.3})");
+    }
+    Ok(())
+}

@@ -1,0 +1,108 @@
+//! A training run end to end on the real pipe: PPO updates, the learning curve, a resumed
+//! run, the exported ONNX model driving the robot through tract, and the curve plot.
+
+use pirate_policies::eval::run_episode;
+use pirate_policies::learn::plot::{plot, Group};
+use pirate_policies::learn::run::{env_config, train, CURVE_HEADER};
+use pirate_policies::learn::TrainConfig;
+use pirate_policies::onnx;
+use pirate_sim::scenario;
+
+fn config(steps: u64) -> TrainConfig {
+    TrainConfig::from_toml(&format!(
+        r#"
+name = "tiny-srl"
+regime = "srl"
+seed = 9
+total_steps = {steps}
+num_envs = 2
+checkpoint_every = 1
+[env]
+scenarios = ["straight-2m"]
+state_set = "kinematic"
+max_steps = 60
+[ppo]
+lr = 3e-4
+train_batch = 100
+minibatch = 50
+epochs = 2
+[net]
+trunk = 32
+branch = [32, 16]
+"#
+    ))
+    .unwrap()
+}
+
+#[test]
+fn a_run_trains_resumes_exports_and_plots() {
+    let dir = std::env::temp_dir().join(format!("pirate-learning-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (run_dir, models) = (dir.join("run"), dir.join("models"));
+    // Stopped after one of its two updates: checkpointed, not exported.
+    let done = std::cell::Cell::new(0);
+    let stopped = train(
+        &config(200),
+        &run_dir,
+        Some(&models),
+        "test",
+        "inline",
+        |_, _| done.set(done.get() + 1),
+        || done.get() >= 1,
+    )
+    .unwrap();
+    assert_eq!((stopped.steps, stopped.card.is_none()), (100, true));
+    // Run again, it resumes at update 2 and exports.
+    let mut updates = Vec::new();
+    let first = train(
+        &config(200),
+        &run_dir,
+        Some(&models),
+        "test",
+        "inline",
+        |s, _| updates.push(s.update),
+        || false,
+    )
+    .unwrap();
+    assert_eq!((first.steps, updates), (200, vec![2]));
+    assert!(first.card.is_some(), "a finished run exports");
+    // A checkpoint of another configuration is refused, not silently mixed in.
+    let other = train(
+        &config(400),
+        &run_dir,
+        None,
+        "test",
+        "inline",
+        |_, _| {},
+        || false,
+    );
+    assert!(other.unwrap_err().contains("another configuration"));
+    let curve = std::fs::read_to_string(run_dir.join("curve.csv")).unwrap();
+    let lines: Vec<&str> = curve.lines().collect();
+    assert_eq!(lines[0], CURVE_HEADER);
+    assert_eq!(lines.len(), 3, "{curve}");
+    // The exported model loads through the ONNX contract and drives an episode.
+    let card = first.card.unwrap();
+    let mut policy = onnx::load_policy(&card).unwrap();
+    let sc = scenario::find("straight-2m").unwrap();
+    let result = run_episode(&sc, &env_config(&config(200)), policy.as_mut(), 3).unwrap();
+    assert_eq!(result.steps, 60);
+    assert!(result.distance_m.is_finite());
+    // The curve plots.
+    let png = dir.join("curve.png");
+    let group = Group {
+        label: "tiny".into(),
+        runs: vec![run_dir.clone()],
+    };
+    plot(&[group], "mean_reward", "tiny", &png).unwrap_or_else(|e| {
+        // Only a missing font may excuse a plot (CI installs it).
+        assert!(
+            e.contains("fonts-dejavu-core") && std::env::var_os("PIRATE_REQUIRE_FONT").is_none(),
+            "{e}"
+        );
+    });
+    if png.exists() {
+        assert!(std::fs::metadata(&png).unwrap().len() > 5_000);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

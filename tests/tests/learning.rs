@@ -106,3 +106,57 @@ fn a_run_trains_resumes_exports_and_plots() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn an_hrl_simul_run_exports_a_master_and_its_three_skills() {
+    let dir = std::env::temp_dir().join(format!("pirate-simul-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let config = TrainConfig::from_toml(
+        r#"
+name = "tiny-simul"
+regime = "hrl-simul"
+total_steps = 80
+num_envs = 2
+master_batch = 2
+[env]
+scenarios = ["straight-2m"]
+state_set = "kinematic"
+max_steps = 50
+[ppo]
+train_batch = 80
+minibatch = 40
+epochs = 1
+[net]
+trunk = 16
+branch = [16]
+"#,
+    )
+    .unwrap();
+    let models = dir.join("models");
+    let out = train(
+        &config,
+        &dir.join("run"),
+        Some(&models),
+        "test",
+        "inline",
+        |_, _| {},
+        || false,
+    )
+    .unwrap();
+    let card = out.card.unwrap();
+    assert!(card.ends_with("tiny-simul.json"));
+    let text = std::fs::read_to_string(&card).unwrap();
+    assert!(
+        text.contains("\"enter-turn\": \"tiny-simul-enter-turn\""),
+        "{text}"
+    );
+    onnx::load_master(&card).unwrap();
+    for skill in ["clamp-drive", "enter-turn", "exit-turn"] {
+        let path = models.join(format!("tiny-simul-{skill}.json"));
+        onnx::load_policy(&path).unwrap();
+        assert!(std::fs::read_to_string(&path)
+            .unwrap()
+            .contains(&format!("\"skill\": \"{skill}\"")));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

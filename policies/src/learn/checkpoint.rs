@@ -44,7 +44,8 @@ pub struct TrainState {
     pub recent: Vec<EpisodeStats>,
 }
 
-fn write_atomic(
+/// Writes a file through a temporary beside it, so a crash never leaves half a checkpoint.
+pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), String> {
@@ -57,8 +58,8 @@ fn write_atomic(
 /// Saves `trainer` (with `wall_s` of training so far) into `dir`.
 pub fn save(trainer: &Trainer, wall_s: f64, dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let mut tensors: HashMap<String, candle_core::Tensor> = trainer.net.params.tensors();
-    for (k, v) in trainer.opt.state() {
+    let mut tensors: HashMap<String, candle_core::Tensor> = trainer.learner.net.params.tensors();
+    for (k, v) in trainer.learner.opt.state() {
         tensors.insert(format!("adam.{k}"), v);
     }
     write_atomic(&dir.join(TENSORS_FILE), |p| {
@@ -70,10 +71,10 @@ pub fn save(trainer: &Trainer, wall_s: f64, dir: &Path) -> Result<(), String> {
         steps: trainer.steps,
         updates: trainer.updates,
         episodes: trainer.episodes,
-        adam_step: trainer.opt.step,
+        adam_step: trainer.learner.opt.step,
         wall_s,
         rng: (trainer.rng.get_seed(), trainer.rng.get_word_pos()),
-        norm: trainer.norm.clone(),
+        norm: trainer.learner.norm.clone(),
         envs: trainer.envs.state(),
         recent: trainer.recent.iter().cloned().collect(),
     };
@@ -110,6 +111,7 @@ pub fn load(trainer: &mut Trainer, dir: &Path) -> Result<f64, String> {
     let tensors = candle_core::safetensors::load(&path, &candle_core::Device::Cpu)
         .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     trainer
+        .learner
         .net
         .params
         .load(&tensors)
@@ -119,6 +121,7 @@ pub fn load(trainer: &mut Trainer, dir: &Path) -> Result<f64, String> {
         .filter_map(|(k, v)| k.strip_prefix("adam.").map(|k| (k.to_string(), v.clone())))
         .collect();
     trainer
+        .learner
         .opt
         .load(&adam, state.adam_step)
         .map_err(|e| format!("{}: {e}", path.display()))?;
@@ -128,7 +131,7 @@ pub fn load(trainer: &mut Trainer, dir: &Path) -> Result<f64, String> {
     let mut rng = ChaCha8Rng::from_seed(state.rng.0);
     rng.set_word_pos(state.rng.1);
     trainer.rng = rng;
-    trainer.norm = state.norm;
+    trainer.learner.norm = state.norm;
     trainer.recent = VecDeque::from(state.recent);
     trainer.envs.restore(state.envs)?;
     Ok(state.wall_s)

@@ -18,6 +18,9 @@ pub enum Regime {
     Skill,
     /// A categorical master over frozen skills (the second stage of HRL VISUAL).
     Master,
+    /// HRL SIMUL: the master and the three skills optimised at the same time, in the same
+    /// environment.
+    HrlSimul,
 }
 
 /// The whole configuration of one run.
@@ -54,6 +57,14 @@ pub struct TrainConfig {
     /// Network sizes.
     #[serde(default)]
     pub net: NetConfig,
+    /// HRL SIMUL: the master learns once it has this many decisions (the skills learn from
+    /// every batch of `ppo.train_batch` control steps).
+    #[serde(default = "default_master_batch")]
+    pub master_batch: usize,
+}
+
+fn default_master_batch() -> usize {
+    200
 }
 
 fn default_num_envs() -> usize {
@@ -238,7 +249,9 @@ impl TrainConfig {
         match (self.regime, self.skill, &self.skills_from) {
             (Regime::Skill, None, _) => Err("regime `skill` needs `skill`".into()),
             (Regime::Master, _, None) => Err("regime `master` needs `skills_from`".into()),
-            (Regime::Srl, Some(_), _) => Err("`skill` is only for regime `skill`".into()),
+            (Regime::Srl | Regime::Master | Regime::HrlSimul, Some(_), _) => {
+                Err("`skill` is only for regime `skill`".into())
+            }
             _ => Ok(()),
         }
     }

@@ -249,3 +249,52 @@ impl TrainEnv for MasterEnv {
         }
     }
 }
+
+/// The robot under whichever skill HRL SIMUL's master has chosen: an action is the skill's
+/// index followed by its 12 values, and the skill's mask and modes are applied.
+pub struct SimulEnv {
+    pipes: Pipes,
+}
+
+impl SimulEnv {
+    /// Environments over `scenarios` under `config`.
+    pub fn new(scenarios: &[String], config: &EnvConfig) -> Result<Self, String> {
+        Ok(Self {
+            pipes: Pipes::new(scenarios, config)?,
+        })
+    }
+}
+
+impl TrainEnv for SimulEnv {
+    fn obs_len(&self) -> usize {
+        self.pipes.env().observation_len()
+    }
+
+    fn action_space(&self) -> ActionSpace {
+        ActionSpace::Continuous {
+            mask: vec![true; 13],
+        }
+    }
+
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        self.pipes.reset(seed)
+    }
+
+    fn step(&mut self, values: &[f32]) -> EnvStep {
+        let k = values.first().map_or(0, |v| v.clamp(0.0, 2.0) as usize);
+        let skill = Skill::ALL[k];
+        let env = &mut self.pipes.envs[self.pipes.current];
+        let action = to_action(values.get(1..).unwrap_or_default());
+        env.set_control_modes(&skill.modes());
+        let step = env.step(&skill.apply_mask(&action));
+        let (distance_m, success) = outcome(&step.info);
+        EnvStep {
+            obs: step.obs,
+            reward: step.reward,
+            terminated: step.terminated,
+            truncated: step.truncated,
+            distance_m,
+            success,
+        }
+    }
+}

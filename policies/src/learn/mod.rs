@@ -10,11 +10,13 @@ pub mod checkpoint;
 pub mod config;
 pub mod env;
 pub mod export;
+pub mod learner;
 pub mod net;
 pub mod normalizer;
 pub mod plot;
 pub mod ppo;
 pub mod run;
+pub mod simul;
 #[cfg(test)]
 pub(crate) mod toy;
 pub mod vec_env;

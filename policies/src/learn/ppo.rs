@@ -1,21 +1,15 @@
-//! PPO (the paper's Eq. 1: clipped surrogate) with GAE, a value loss, an entropy bonus,
-//! advantage normalisation, gradient clipping and observation normalisation. One
-//! [`Trainer::update`] collects a batch from the vectorised envs and runs the SGD passes.
+//! The single-agent PPO trainer: one [`Learner`] and its vectorised environments. One
+//! [`Trainer::update`] collects a batch, computes GAE advantages, and runs the SGD passes.
 
 use std::collections::VecDeque;
 use std::time::Instant;
 
-use candle_core::{Device, Tensor};
-use rand::seq::SliceRandom;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 
-use super::adam::Adam;
 use super::config::TrainConfig;
-use super::env::{ActionSpace, TrainEnv};
-use super::net::ActorCritic;
-use super::normalizer::Normalizer;
+use super::env::TrainEnv;
+use super::learner::{gae, Batch, Fallible, Learner};
 use super::vec_env::{EpisodeStats, VecEnv};
 
 /// Episodes the learning curve averages over.
@@ -54,12 +48,8 @@ pub struct UpdateStats {
 pub struct Trainer {
     /// The run's configuration.
     pub config: TrainConfig,
-    /// The actor-critic.
-    pub net: ActorCritic,
-    /// Its optimiser.
-    pub opt: Adam,
-    /// Observation statistics.
-    pub norm: Normalizer,
+    /// The network, its optimiser and observation statistics.
+    pub learner: Learner,
     /// The environments.
     pub envs: VecEnv,
     /// Sampling and shuffling RNG.
@@ -74,19 +64,29 @@ pub struct Trainer {
     pub recent: VecDeque<EpisodeStats>,
 }
 
-type Fallible<T> = Result<T, String>;
-
-fn ce(e: candle_core::Error) -> String {
-    format!("candle: {e}")
+/// Records a finished episode in a curve window.
+pub fn remember(recent: &mut VecDeque<EpisodeStats>, ep: EpisodeStats) {
+    recent.push_back(ep);
+    if recent.len() > CURVE_WINDOW {
+        recent.pop_front();
+    }
 }
 
-/// A batch of collected transitions, flattened env-major.
-struct Batch {
-    obs: Vec<f32>,
-    actions: Vec<f32>,
-    logp: Vec<f32>,
-    adv: Vec<f32>,
-    ret: Vec<f32>,
+/// Mean reward, distance and success rate of a curve window (NaN when empty).
+pub fn window_means(recent: &VecDeque<EpisodeStats>) -> [f32; 3] {
+    let n = recent.len() as f32;
+    let mean = |f: fn(&EpisodeStats) -> f32| {
+        if n == 0.0 {
+            f32::NAN
+        } else {
+            recent.iter().map(f).sum::<f32>() / n
+        }
+    };
+    [
+        mean(|e| e.reward),
+        mean(|e| e.distance_m),
+        mean(|e| f32::from(u8::from(e.success))),
+    ]
 }
 
 impl Trainer {
@@ -100,22 +100,11 @@ impl Trainer {
         config.validate()?;
         let first = envs.first().ok_or("no environments")?;
         let (obs_len, space) = (first.obs_len(), first.action_space());
-        let net = ActorCritic::new(
-            obs_len,
-            depth,
-            space,
-            &config.net,
-            config.ppo.init_log_std,
-            config.seed,
-        )
-        .map_err(ce)?;
-        let opt = Adam::new(net.params.vars(), config.ppo.lr).map_err(ce)?;
+        let learner = Learner::new(obs_len, depth, space, &config.net, &config.ppo, config.seed)?;
         let envs = VecEnv::new(envs, config.seed, config.env.seed_offset);
         Ok(Self {
-            norm: Normalizer::new(obs_len, config.ppo.obs_clip),
             rng: ChaCha8Rng::seed_from_u64(config.seed ^ 0x7070_6f00),
-            net,
-            opt,
+            learner,
             envs,
             steps: 0,
             updates: 0,
@@ -125,144 +114,50 @@ impl Trainer {
         })
     }
 
-    fn normalised(&self, rows: &[Vec<f32>]) -> Vec<f32> {
-        let mut out = Vec::with_capacity(rows.len() * self.net.obs_len);
-        for r in rows {
-            self.norm.apply(r, &mut out);
-        }
-        out
-    }
-
-    fn tensor(data: Vec<f32>, rows: usize) -> Fallible<Tensor> {
-        let cols = data.len() / rows.max(1);
-        Tensor::from_vec(data, (rows, cols), &Device::Cpu).map_err(ce)
-    }
-
-    /// Values of raw observations.
-    fn values(&self, rows: &[Vec<f32>]) -> Fallible<Vec<f32>> {
-        let x = Self::tensor(self.normalised(rows), rows.len())?;
-        let (_, v) = self.net.forward(&x).map_err(ce)?;
-        v.to_vec1().map_err(ce)
-    }
-
-    /// Samples one action per row of the head.
-    fn sample(&mut self, head: &[Vec<f32>]) -> Fallible<Vec<Vec<f32>>> {
-        match &self.net.space {
-            ActionSpace::Continuous { .. } => {
-                let log_std: Vec<f32> = self
-                    .net
-                    .log_std
-                    .as_ref()
-                    .expect("log std")
-                    .to_vec1()
-                    .map_err(ce)?;
-                Ok(head
-                    .iter()
-                    .map(|mean| {
-                        mean.iter()
-                            .zip(&log_std)
-                            .map(|(m, ls)| {
-                                let z: f32 = StandardNormal.sample(&mut self.rng);
-                                m + ls.exp() * z
-                            })
-                            .collect()
-                    })
-                    .collect())
-            }
-            ActionSpace::Discrete(_) => Ok(head
-                .iter()
-                .map(|logits| {
-                    let max = logits.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
-                    let p: Vec<f32> = logits.iter().map(|l| (l - max).exp()).collect();
-                    let u = self.rng.random::<f32>() * p.iter().sum::<f32>();
-                    let mut acc = 0.0;
-                    let k = p.iter().position(|pk| {
-                        acc += pk;
-                        u < acc
-                    });
-                    vec![k.unwrap_or(p.len() - 1) as f32]
-                })
-                .collect()),
-        }
-    }
-
     /// Collects `ceil(train_batch / n)` steps from each of the `n` envs.
     fn collect(&mut self) -> Fallible<Batch> {
         let n = self.envs.len();
         let t_len = self.config.ppo.train_batch.div_ceil(n);
         let (gamma, lambda) = (self.config.ppo.gamma, self.config.ppo.gae_lambda);
-        let mut obs = vec![Vec::new(); n];
-        let mut actions = vec![Vec::new(); n];
-        let mut logp = vec![Vec::new(); n];
+        let width = self.learner.net.obs_len;
+        let mut seqs: Vec<Batch> = vec![Batch::default(); n];
         let mut values = vec![Vec::new(); n];
         let mut rewards = vec![Vec::new(); n];
         let mut dones = vec![Vec::new(); n];
         let mut raw = Vec::with_capacity(n * t_len);
         for _ in 0..t_len {
             let current = self.envs.obs().to_vec();
-            let x_data = self.normalised(&current);
-            let x = Self::tensor(x_data.clone(), n)?;
-            let (head, v) = self.net.forward(&x).map_err(ce)?;
-            let head_rows: Vec<Vec<f32>> = head.to_vec2().map_err(ce)?;
-            let v: Vec<f32> = v.to_vec1().map_err(ce)?;
-            let a = self.sample(&head_rows)?;
-            let a_t = Self::tensor(a.concat(), n)?;
-            let (lp, _) = self.net.log_prob_entropy(&head, &a_t).map_err(ce)?;
-            let lp: Vec<f32> = lp.to_vec1().map_err(ce)?;
-            let stepped = self.envs.step(a.clone());
-            let width = self.net.obs_len;
+            let acted = self.learner.act(&mut self.rng, &current)?;
+            let stepped = self.envs.step(acted.actions.clone());
             for (k, s) in stepped.into_iter().enumerate() {
-                obs[k].extend_from_slice(&x_data[k * width..(k + 1) * width]);
-                actions[k].extend_from_slice(&a[k]);
-                logp[k].push(lp[k]);
-                values[k].push(v[k]);
+                seqs[k]
+                    .obs
+                    .extend_from_slice(&acted.obs[k * width..(k + 1) * width]);
+                seqs[k].actions.extend_from_slice(&acted.actions[k]);
+                seqs[k].logp.push(acted.logp[k]);
+                values[k].push(acted.values[k]);
                 let mut r = s.reward;
                 if let Some(last) = &s.truncated_obs {
-                    r += gamma * self.values(std::slice::from_ref(last))?[0];
+                    r += gamma * self.learner.values(std::slice::from_ref(last))?[0];
                 }
                 rewards[k].push(r);
                 dones[k].push(s.episode.is_some());
                 if let Some(ep) = s.episode {
                     self.episodes += 1;
-                    self.recent.push_back(ep);
-                    if self.recent.len() > CURVE_WINDOW {
-                        self.recent.pop_front();
-                    }
+                    remember(&mut self.recent, ep);
                 }
             }
             raw.extend(current);
             self.steps += n as u64;
         }
-        let last_v = self.values(self.envs.obs())?;
-        let mut adv = vec![Vec::new(); n];
-        let mut ret = vec![Vec::new(); n];
-        for k in 0..n {
-            let mut a = vec![0.0; t_len];
-            let mut next_adv = 0.0;
-            for t in (0..t_len).rev() {
-                let next_v = if dones[k][t] {
-                    0.0
-                } else if t + 1 < t_len {
-                    values[k][t + 1]
-                } else {
-                    last_v[k]
-                };
-                let carry = if dones[k][t] { 0.0 } else { next_adv };
-                let delta = rewards[k][t] + gamma * next_v - values[k][t];
-                next_adv = delta + gamma * lambda * carry;
-                a[t] = next_adv;
-            }
-            ret[k] = a.iter().zip(&values[k]).map(|(a, v)| a + v).collect();
-            adv[k] = a;
+        let last_v = self.learner.values(self.envs.obs())?;
+        let mut batch = Batch::default();
+        for (k, mut seq) in seqs.into_iter().enumerate() {
+            (seq.adv, seq.ret) = gae(&rewards[k], &values[k], &dones[k], last_v[k], gamma, lambda);
+            batch.extend(seq);
         }
-        self.norm.update(&raw);
-        Ok(Batch {
-            obs: obs.concat(),
-            actions: actions.concat(),
-            logp: logp.concat(),
-            adv: adv.concat(),
-            ret: ret.concat(),
-        })
+        self.learner.norm.update(&raw);
+        Ok(batch)
     }
 
     /// One PPO iteration: collect a batch, then `epochs` passes of minibatch SGD.
@@ -270,64 +165,18 @@ impl Trainer {
         let started = Instant::now();
         let steps_before = self.steps;
         let batch = self.collect()?;
-        let p = self.config.ppo.clone();
-        let rows = batch.logp.len();
-        let (ow, aw) = (self.net.obs_len, batch.actions.len() / rows);
-        let mut order: Vec<usize> = (0..rows).collect();
-        let mut last = [0f32; 5];
-        for _ in 0..p.epochs {
-            order.shuffle(&mut self.rng);
-            let mut sums = [0f32; 5];
-            let mut count = 0f32;
-            for chunk in order.chunks(p.minibatch) {
-                let m = chunk.len();
-                let pick = |src: &[f32], w: usize| -> Vec<f32> {
-                    chunk
-                        .iter()
-                        .flat_map(|&i| src[i * w..(i + 1) * w].iter().copied())
-                        .collect()
-                };
-                let x = Self::tensor(pick(&batch.obs, ow), m)?;
-                let a = Self::tensor(pick(&batch.actions, aw), m)?;
-                let old_lp = Tensor::from_vec(pick(&batch.logp, 1), m, &Device::Cpu).map_err(ce)?;
-                let mut adv = pick(&batch.adv, 1);
-                let mean = adv.iter().sum::<f32>() / m as f32;
-                let sd = (adv.iter().map(|v| (v - mean).powi(2)).sum::<f32>() / m as f32).sqrt();
-                adv.iter_mut().for_each(|v| *v = (*v - mean) / (sd + 1e-8));
-                let adv = Tensor::from_vec(adv, m, &Device::Cpu).map_err(ce)?;
-                let ret = Tensor::from_vec(pick(&batch.ret, 1), m, &Device::Cpu).map_err(ce)?;
-                let (loss, parts) = self.loss(&x, &a, &old_lp, &adv, &ret).map_err(ce)?;
-                if !parts.iter().all(|v| v.is_finite()) {
-                    return Err(format!(
-                        "training diverged at update {}: the loss is not finite ({parts:?})",
-                        self.updates + 1
-                    ));
-                }
-                let grads = loss.backward().map_err(ce)?;
-                self.opt.step(&grads, p.max_grad_norm).map_err(ce)?;
-                for (s, v) in sums.iter_mut().zip(parts) {
-                    *s += v;
-                }
-                count += 1.0;
-            }
-            last = sums.map(|s| s / count);
-        }
+        let last = self
+            .learner
+            .learn(&mut self.rng, &batch, self.updates + 1)?;
         self.updates += 1;
-        let n = self.recent.len() as f32;
-        let mean = |f: fn(&EpisodeStats) -> f32| {
-            if n == 0.0 {
-                f32::NAN
-            } else {
-                self.recent.iter().map(f).sum::<f32>() / n
-            }
-        };
+        let [mean_reward, mean_distance_m, success_rate] = window_means(&self.recent);
         Ok(UpdateStats {
             update: self.updates,
             steps: self.steps,
             episodes: self.episodes,
-            mean_reward: mean(|e| e.reward),
-            mean_distance_m: mean(|e| e.distance_m),
-            success_rate: mean(|e| f32::from(u8::from(e.success))),
+            mean_reward,
+            mean_distance_m,
+            success_rate,
             policy_loss: last[0],
             value_loss: last[1],
             entropy: last[2],
@@ -335,44 +184,6 @@ impl Trainer {
             clip_frac: last[4],
             steps_per_s: (self.steps - steps_before) as f32 / started.elapsed().as_secs_f32(),
         })
-    }
-
-    /// The PPO loss of a minibatch and its parts: policy loss, value loss, entropy,
-    /// approximate KL, clip fraction.
-    fn loss(
-        &self,
-        x: &Tensor,
-        a: &Tensor,
-        old_lp: &Tensor,
-        adv: &Tensor,
-        ret: &Tensor,
-    ) -> candle_core::Result<(Tensor, [f32; 5])> {
-        let p = &self.config.ppo;
-        let (head, v) = self.net.forward(x)?;
-        let (lp, ent) = self.net.log_prob_entropy(&head, a)?;
-        let log_ratio = (&lp - old_lp)?;
-        let ratio = log_ratio.exp()?;
-        let surr1 = (&ratio * adv)?;
-        let surr2 = (ratio.clamp(1.0 - p.clip, 1.0 + p.clip)? * adv)?;
-        let policy_loss = surr1.minimum(&surr2)?.mean_all()?.neg()?;
-        let value_loss = (&v - ret)?.sqr()?.mean_all()?;
-        let entropy = ent.mean_all()?;
-        let loss = ((&policy_loss + (&value_loss * p.value_coef as f64)?)?
-            - (&entropy * p.entropy as f64)?)?;
-        let kl = ((ratio.affine(1.0, -1.0)? - &log_ratio)?).mean_all()?;
-        let clipped = ratio
-            .affine(1.0, -1.0)?
-            .abs()?
-            .gt(p.clip as f64)?
-            .to_dtype(candle_core::DType::F32)?;
-        let parts = [
-            policy_loss.to_scalar::<f32>()?,
-            value_loss.to_scalar::<f32>()?,
-            entropy.to_scalar::<f32>()?,
-            kl.to_scalar::<f32>()?,
-            clipped.mean_all()?.to_scalar::<f32>()?,
-        ];
-        Ok((loss, parts))
     }
 
     /// Whether the run has reached `total_steps`.
@@ -385,6 +196,7 @@ impl Trainer {
 mod tests {
     use super::*;
     use crate::learn::toy::{Bandit, PointMass, Target};
+    use candle_core::{Device, Tensor};
 
     fn config(extra: &str) -> TrainConfig {
         TrainConfig::from_toml(&format!(
@@ -413,9 +225,10 @@ branch = [32]
 
     fn mean_action(t: &Trainer, obs: &[f32]) -> Vec<f32> {
         let mut x = Vec::new();
-        t.norm.apply(obs, &mut x);
+        t.learner.norm.apply(obs, &mut x);
         let x = Tensor::from_vec(x, (1, obs.len()), &Device::Cpu).unwrap();
-        t.net
+        t.learner
+            .net
             .forward(&x)
             .unwrap()
             .0
@@ -498,7 +311,10 @@ branch = [32]
             1.5
         );
         let next_b = b.update().unwrap();
-        let (pa, pb) = (a.net.params.tensors(), b.net.params.tensors());
+        let (pa, pb) = (
+            a.learner.net.params.tensors(),
+            b.learner.net.params.tensors(),
+        );
         for (name, ta) in &pa {
             let (va, vb): (Vec<f32>, Vec<f32>) = (
                 ta.flatten_all().unwrap().to_vec1().unwrap(),

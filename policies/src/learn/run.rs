@@ -13,11 +13,14 @@ use super::checkpoint;
 use super::config::{Regime, TrainConfig};
 use super::env::{MasterEnv, PipeEnv, TrainEnv};
 use super::export;
+use super::learner::Learner;
 use super::ppo::{Trainer, UpdateStats};
+use super::simul::{self, SimulTrainer};
 use crate::executor::SkillSet;
 use crate::onnx::card::{DepthSize, ModelCard, Role, Training, SCRIPTED};
 use crate::registry;
 use crate::skill::Skill;
+use std::collections::BTreeMap;
 
 /// Header of `curve.csv`.
 pub const CURVE_HEADER: &str = "update,steps,wall_s,episodes,mean_reward,mean_distance_m,success_rate,policy_loss,value_loss,entropy,approx_kl,clip_frac,steps_per_s";
@@ -75,6 +78,7 @@ pub fn build_envs(config: &TrainConfig) -> Result<Vec<Box<dyn TrainEnv>>, String
             Ok(match config.regime {
                 Regime::Srl => Box::new(PipeEnv::new(&config.env.scenarios, &env, None)?),
                 Regime::Skill => Box::new(PipeEnv::new(&config.env.scenarios, &env, config.skill)?),
+                Regime::HrlSimul => return Err("HRL SIMUL builds its own environments".into()),
                 Regime::Master => {
                     let from = config.skills_from.as_deref().unwrap_or("scripted");
                     Box::new(MasterEnv::new(
@@ -88,17 +92,134 @@ pub fn build_envs(config: &TrainConfig) -> Result<Vec<Box<dyn TrainEnv>>, String
         .collect()
 }
 
-/// A trainer for `config`, resumed from `run_dir` if it holds a checkpoint; also returns the
+/// A run that can be updated, checkpointed and exported: the single-agent [`Trainer`] or
+/// HRL SIMUL's [`SimulTrainer`].
+pub trait Run {
+    /// One update.
+    fn update(&mut self) -> Result<UpdateStats, String>;
+    /// Whether `total_steps` is reached.
+    fn finished(&self) -> bool;
+    /// Steps so far.
+    fn steps(&self) -> u64;
+    /// Updates so far.
+    fn updates(&self) -> u64;
+    /// Saves a checkpoint into `dir`.
+    fn save(&self, wall_s: f64, dir: &Path) -> Result<(), String>;
+    /// Writes the models and cards into `dir`; returns the card of the agent to run.
+    fn export(&self, dir: &Path, made: &Made) -> Result<PathBuf, String>;
+}
+
+/// How the exported models were made, for their cards.
+pub struct Made<'a> {
+    /// The command that trained them.
+    pub command: &'a str,
+    /// The config file (path in the repository, or the text).
+    pub config: &'a str,
+    /// Wall time of training (s).
+    pub wall_s: f64,
+}
+
+impl Run for Trainer {
+    fn update(&mut self) -> Result<UpdateStats, String> {
+        Trainer::update(self)
+    }
+    fn finished(&self) -> bool {
+        Trainer::finished(self)
+    }
+    fn steps(&self) -> u64 {
+        self.steps
+    }
+    fn updates(&self) -> u64 {
+        self.updates
+    }
+    fn save(&self, wall_s: f64, dir: &Path) -> Result<(), String> {
+        checkpoint::save(self, wall_s, dir)
+    }
+    fn export(&self, dir: &Path, made: &Made) -> Result<PathBuf, String> {
+        let c = &self.config;
+        let (role, skills) = match c.regime {
+            Regime::Srl => (Role::Flat, None),
+            Regime::Skill => (Role::Skill, None),
+            _ => (Role::Master, c.skills_from.as_deref().map(skill_sources)),
+        };
+        let notes = format!("{} updates on {} envs", self.updates, c.num_envs);
+        let card = card(c, &c.name, role, c.skill, self.steps, made, skills, &notes);
+        write_model(&self.learner, &card, dir)
+    }
+}
+
+impl Run for SimulTrainer {
+    fn update(&mut self) -> Result<UpdateStats, String> {
+        SimulTrainer::update(self)
+    }
+    fn finished(&self) -> bool {
+        SimulTrainer::finished(self)
+    }
+    fn steps(&self) -> u64 {
+        self.steps
+    }
+    fn updates(&self) -> u64 {
+        self.updates
+    }
+    fn save(&self, wall_s: f64, dir: &Path) -> Result<(), String> {
+        simul::save(self, wall_s, dir)
+    }
+    fn export(&self, dir: &Path, made: &Made) -> Result<PathBuf, String> {
+        let c = &self.config;
+        let notes = format!(
+            "HRL SIMUL: master and skills trained together, {} batches on {} envs",
+            self.updates, c.num_envs
+        );
+        for s in Skill::ALL {
+            let name = format!("{}-{}", c.name, s.name());
+            let card = card(
+                c,
+                &name,
+                Role::Skill,
+                Some(s),
+                self.steps,
+                made,
+                None,
+                &notes,
+            );
+            write_model(&self.skills[s.index()], &card, dir)?;
+        }
+        let skills = Some(skill_sources(&c.name));
+        let card = card(
+            c,
+            &c.name,
+            Role::Master,
+            None,
+            self.steps,
+            made,
+            skills,
+            &notes,
+        );
+        write_model(&self.master, &card, dir)
+    }
+}
+
+/// A run for `config`, resumed from `run_dir` if it holds a checkpoint; also returns the
 /// wall time trained so far.
-pub fn trainer(config: &TrainConfig, run_dir: &Path) -> Result<(Trainer, f64), String> {
+pub fn trainer(config: &TrainConfig, run_dir: &Path) -> Result<(Box<dyn Run>, f64), String> {
     let depth = depth_size(config).map(|d| (d.width, d.height));
+    let resume = checkpoint::exists(run_dir);
+    if config.regime == Regime::HrlSimul {
+        let mut t = SimulTrainer::new(config.clone(), &env_config(config), depth)?;
+        let wall = if resume {
+            simul::load(&mut t, run_dir)?
+        } else {
+            0.0
+        };
+        return Ok((Box::new(t), wall));
+    }
     let mut t = Trainer::new(config.clone(), build_envs(config)?, depth)?;
-    let wall = if checkpoint::exists(run_dir) {
+    let wall = if resume {
         checkpoint::load(&mut t, run_dir)?
     } else {
         0.0
     };
-    Ok((t, wall))
+    Ok((Box::new(t), wall))
 }
 
 fn csv_value(v: f32) -> String {
@@ -176,7 +297,7 @@ pub fn train(
         .map_err(|e| format!("cannot create {}: {e}", run_dir.display()))?;
     let (mut t, wall_before) = trainer(config, run_dir)?;
     let curve = run_dir.join(CURVE_FILE);
-    trim_curve(&curve, t.updates)?;
+    trim_curve(&curve, t.updates())?;
     let started = Instant::now();
     let wall = || wall_before + started.elapsed().as_secs_f64();
     while !t.finished() && !stop() {
@@ -187,77 +308,87 @@ pub fn train(
             .map_err(|e| format!("cannot open {}: {e}", curve.display()))?;
         writeln!(f, "{}", curve_row(&stats, wall())).map_err(|e| e.to_string())?;
         on_update(&stats, wall());
-        if t.updates.is_multiple_of(config.checkpoint_every) {
-            checkpoint::save(&t, wall(), run_dir)?;
+        if t.updates().is_multiple_of(config.checkpoint_every) {
+            t.save(wall(), run_dir)?;
         }
     }
-    checkpoint::save(&t, wall(), run_dir)?;
+    t.save(wall(), run_dir)?;
+    let made = Made {
+        command,
+        config: config_ref,
+        wall_s: wall(),
+    };
     let card = match (export_to, t.finished()) {
-        (Some(dir), true) => Some(export_model(&t, dir, command, config_ref, wall())?),
+        (Some(dir), true) => Some(t.export(dir, &made)?),
         _ => None,
     };
     Ok(RunOutcome {
-        steps: t.steps,
+        steps: t.steps(),
         wall_s: wall(),
         card,
     })
 }
 
-/// Writes `NAME.onnx` and `NAME.json` for the trainer's network into `dir`.
-pub fn export_model(
-    t: &Trainer,
-    dir: &Path,
-    command: &str,
-    config_ref: &str,
-    wall_s: f64,
-) -> Result<PathBuf, String> {
-    let c = &t.config;
-    let role = match c.regime {
-        Regime::Srl => Role::Flat,
-        Regime::Skill => Role::Skill,
-        Regime::Master => Role::Master,
-    };
-    let skills = match (c.regime, c.skills_from.as_deref()) {
-        (Regime::Master, Some(from)) => Some(
-            Skill::ALL
-                .iter()
-                .map(|s| {
-                    let source = if from == SCRIPTED {
-                        from.to_string()
-                    } else {
-                        format!("{from}-{}", s.name())
-                    };
-                    (s.name().to_string(), source)
-                })
-                .collect(),
-        ),
-        _ => None,
-    };
-    let card = ModelCard {
-        name: c.name.clone(),
+/// A master's `skills` map: `scripted`, or the skill cards `FROM-clamp-drive`, ….
+fn skill_sources(from: &str) -> BTreeMap<String, String> {
+    Skill::ALL
+        .iter()
+        .map(|s| {
+            let source = if from == SCRIPTED {
+                from.to_string()
+            } else {
+                format!("{from}-{}", s.name())
+            };
+            (s.name().to_string(), source)
+        })
+        .collect()
+}
+
+/// The card of one exported model of a run.
+#[allow(clippy::too_many_arguments)]
+fn card(
+    c: &TrainConfig,
+    name: &str,
+    role: Role,
+    skill: Option<Skill>,
+    steps: u64,
+    made: &Made,
+    skills: Option<BTreeMap<String, String>>,
+    notes: &str,
+) -> ModelCard {
+    ModelCard {
+        name: name.to_string(),
         role,
-        skill: c.skill,
+        skill,
         state_set: c.env.state_set,
-        obs_len: t.net.obs_len,
+        obs_len: 0,
         depth: depth_size(c),
         training: Training {
-            command: command.to_string(),
+            command: made.command.to_string(),
             seed: c.seed,
-            steps: t.steps,
-            config: config_ref.to_string(),
+            steps,
+            config: made.config.to_string(),
         },
         skills,
         notes: Some(format!(
-            "PPO in pirate-policies (candle), {} updates, {:.0} s wall time on {} envs.",
-            t.updates, wall_s, c.num_envs
+            "PPO in pirate-policies (candle): {notes}, {:.0} s wall time.",
+            made.wall_s
         )),
+    }
+}
+
+/// Writes `NAME.onnx` and `NAME.json` for `learner` into `dir`; returns the card's path.
+pub fn write_model(learner: &Learner, card: &ModelCard, dir: &Path) -> Result<PathBuf, String> {
+    let card = ModelCard {
+        obs_len: learner.net.obs_len,
+        ..card.clone()
     };
-    let model = export::to_onnx(&t.net, &t.norm)?;
+    let model = export::to_onnx(&learner.net, &learner.norm)?;
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let onnx = dir.join(format!("{}.onnx", c.name));
+    let onnx = dir.join(format!("{}.onnx", card.name));
     std::fs::write(&onnx, prost::Message::encode_to_vec(&model))
         .map_err(|e| format!("cannot write {}: {e}", onnx.display()))?;
-    let card_path = dir.join(format!("{}.json", c.name));
+    let card_path = dir.join(format!("{}.json", card.name));
     let json = serde_json::to_string_pretty(&card).map_err(|e| e.to_string())?;
     std::fs::write(&card_path, json + "\n")
         .map_err(|e| format!("cannot write {}: {e}", card_path.display()))?;

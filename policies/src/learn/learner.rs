@@ -1,0 +1,311 @@
+//! One PPO learner: an actor-critic, its optimiser and its observation statistics, with the
+//! two things PPO does with them — act on a batch of observations (sample, log-probability,
+//! value) and learn from a collected batch (the paper's Eq. 1, clipped surrogate, with a value
+//! loss and an entropy bonus). The single-agent trainer has one; HRL SIMUL has four.
+
+use candle_core::{Device, Tensor};
+use rand::seq::SliceRandom;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use super::adam::Adam;
+use super::config::{NetConfig, PpoConfig};
+use super::env::ActionSpace;
+use super::net::ActorCritic;
+use super::normalizer::Normalizer;
+
+/// Errors as text naming what failed.
+pub type Fallible<T> = Result<T, String>;
+
+/// A candle error as text.
+pub fn ce(e: candle_core::Error) -> String {
+    format!("candle: {e}")
+}
+
+/// A batch of transitions ready to learn from, row by row.
+#[derive(Clone, Debug, Default)]
+pub struct Batch {
+    /// Normalised observations (as the policy saw them), `rows × obs_len`.
+    pub obs: Vec<f32>,
+    /// Sampled actions, `rows × action width` (a choice index for discrete spaces).
+    pub actions: Vec<f32>,
+    /// Log-probability of each action when sampled.
+    pub logp: Vec<f32>,
+    /// GAE advantages.
+    pub adv: Vec<f32>,
+    /// Value targets (advantage + value).
+    pub ret: Vec<f32>,
+}
+
+impl Batch {
+    /// Number of transitions.
+    pub fn len(&self) -> usize {
+        self.logp.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.logp.is_empty()
+    }
+
+    /// Appends another batch.
+    pub fn extend(&mut self, other: Batch) {
+        self.obs.extend(other.obs);
+        self.actions.extend(other.actions);
+        self.logp.extend(other.logp);
+        self.adv.extend(other.adv);
+        self.ret.extend(other.ret);
+    }
+}
+
+/// GAE(γ, λ) over one env's consecutive transitions: `done[t]` ends an episode (or a segment)
+/// after step `t` (a bootstrap value for a cut episode is already folded into its reward);
+/// `last_value` is the value of the observation after the last step. Returns advantages and
+/// value targets.
+pub fn gae(
+    rewards: &[f32],
+    values: &[f32],
+    done: &[bool],
+    last_value: f32,
+    gamma: f32,
+    lambda: f32,
+) -> (Vec<f32>, Vec<f32>) {
+    let n = rewards.len();
+    let mut adv = vec![0.0; n];
+    let mut next_adv = 0.0;
+    for t in (0..n).rev() {
+        let next_v = if done[t] {
+            0.0
+        } else if t + 1 < n {
+            values[t + 1]
+        } else {
+            last_value
+        };
+        let carry = if done[t] { 0.0 } else { next_adv };
+        let delta = rewards[t] + gamma * next_v - values[t];
+        next_adv = delta + gamma * lambda * carry;
+        adv[t] = next_adv;
+    }
+    let ret = adv.iter().zip(values).map(|(a, v)| a + v).collect();
+    (adv, ret)
+}
+
+/// What [`Learner::act`] returns for a batch of observations.
+pub struct Acted {
+    /// The normalised observations, row-major.
+    pub obs: Vec<f32>,
+    /// One sampled action per row.
+    pub actions: Vec<Vec<f32>>,
+    /// Their log-probabilities.
+    pub logp: Vec<f32>,
+    /// The value of each observation.
+    pub values: Vec<f32>,
+}
+
+/// Loss parts of the last epoch: policy loss, value loss, entropy, approximate KL, clip fraction.
+pub type LossParts = [f32; 5];
+
+/// An actor-critic with its optimiser and observation statistics.
+pub struct Learner {
+    /// The network.
+    pub net: ActorCritic,
+    /// Its optimiser.
+    pub opt: Adam,
+    /// Observation statistics.
+    pub norm: Normalizer,
+    /// Hyperparameters.
+    pub ppo: PpoConfig,
+}
+
+impl Learner {
+    /// A fresh learner seeded by `seed`.
+    pub fn new(
+        obs_len: usize,
+        depth: Option<(usize, usize)>,
+        space: ActionSpace,
+        net: &NetConfig,
+        ppo: &PpoConfig,
+        seed: u64,
+    ) -> Fallible<Self> {
+        let net =
+            ActorCritic::new(obs_len, depth, space, net, ppo.init_log_std, seed).map_err(ce)?;
+        let opt = Adam::new(net.params.vars(), ppo.lr).map_err(ce)?;
+        Ok(Self {
+            norm: Normalizer::new(obs_len, ppo.obs_clip),
+            net,
+            opt,
+            ppo: ppo.clone(),
+        })
+    }
+
+    /// Normalised rows, concatenated.
+    pub fn normalised(&self, rows: &[Vec<f32>]) -> Vec<f32> {
+        let mut out = Vec::with_capacity(rows.len() * self.net.obs_len);
+        for r in rows {
+            self.norm.apply(r, &mut out);
+        }
+        out
+    }
+
+    fn tensor(data: Vec<f32>, rows: usize) -> Fallible<Tensor> {
+        let cols = data.len() / rows.max(1);
+        Tensor::from_vec(data, (rows, cols), &Device::Cpu).map_err(ce)
+    }
+
+    /// Values of raw observations.
+    pub fn values(&self, rows: &[Vec<f32>]) -> Fallible<Vec<f32>> {
+        let x = Self::tensor(self.normalised(rows), rows.len())?;
+        let (_, v) = self.net.forward(&x).map_err(ce)?;
+        v.to_vec1().map_err(ce)
+    }
+
+    /// Samples an action for each raw observation, with its log-probability and value.
+    pub fn act(&self, rng: &mut ChaCha8Rng, rows: &[Vec<f32>]) -> Fallible<Acted> {
+        let n = rows.len();
+        let obs = self.normalised(rows);
+        let x = Self::tensor(obs.clone(), n)?;
+        let (head, v) = self.net.forward(&x).map_err(ce)?;
+        let head_rows: Vec<Vec<f32>> = head.to_vec2().map_err(ce)?;
+        let actions = self.sample(rng, &head_rows)?;
+        let a = Self::tensor(actions.concat(), n)?;
+        let (lp, _) = self.net.log_prob_entropy(&head, &a).map_err(ce)?;
+        Ok(Acted {
+            obs,
+            actions,
+            logp: lp.to_vec1().map_err(ce)?,
+            values: v.to_vec1().map_err(ce)?,
+        })
+    }
+
+    fn sample(&self, rng: &mut ChaCha8Rng, head: &[Vec<f32>]) -> Fallible<Vec<Vec<f32>>> {
+        match &self.net.space {
+            ActionSpace::Continuous { .. } => {
+                let log_std: Vec<f32> = self
+                    .net
+                    .log_std
+                    .as_ref()
+                    .expect("a continuous net has a log std")
+                    .to_vec1()
+                    .map_err(ce)?;
+                Ok(head
+                    .iter()
+                    .map(|mean| {
+                        mean.iter()
+                            .zip(&log_std)
+                            .map(|(m, ls)| {
+                                let z: f32 = StandardNormal.sample(rng);
+                                m + ls.exp() * z
+                            })
+                            .collect()
+                    })
+                    .collect())
+            }
+            ActionSpace::Discrete(_) => Ok(head
+                .iter()
+                .map(|logits| {
+                    let max = logits.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
+                    let p: Vec<f32> = logits.iter().map(|l| (l - max).exp()).collect();
+                    let u = rng.random::<f32>() * p.iter().sum::<f32>();
+                    let mut acc = 0.0;
+                    let k = p.iter().position(|pk| {
+                        acc += pk;
+                        u < acc
+                    });
+                    vec![k.unwrap_or(p.len() - 1) as f32]
+                })
+                .collect()),
+        }
+    }
+
+    /// `epochs` passes of minibatch SGD on `batch`; `at_update` names the update in errors.
+    pub fn learn(
+        &mut self,
+        rng: &mut ChaCha8Rng,
+        batch: &Batch,
+        at_update: u64,
+    ) -> Fallible<LossParts> {
+        let rows = batch.len();
+        if rows == 0 {
+            return Ok([f32::NAN; 5]);
+        }
+        let p = self.ppo.clone();
+        let (ow, aw) = (self.net.obs_len, batch.actions.len() / rows);
+        let mut order: Vec<usize> = (0..rows).collect();
+        let mut last = [0f32; 5];
+        for _ in 0..p.epochs {
+            order.shuffle(rng);
+            let mut sums = [0f32; 5];
+            let mut count = 0f32;
+            for chunk in order.chunks(p.minibatch) {
+                let m = chunk.len();
+                let pick = |src: &[f32], w: usize| -> Vec<f32> {
+                    chunk
+                        .iter()
+                        .flat_map(|&i| src[i * w..(i + 1) * w].iter().copied())
+                        .collect()
+                };
+                let x = Self::tensor(pick(&batch.obs, ow), m)?;
+                let a = Self::tensor(pick(&batch.actions, aw), m)?;
+                let old_lp = Tensor::from_vec(pick(&batch.logp, 1), m, &Device::Cpu).map_err(ce)?;
+                let mut adv = pick(&batch.adv, 1);
+                let mean = adv.iter().sum::<f32>() / m as f32;
+                let sd = (adv.iter().map(|v| (v - mean).powi(2)).sum::<f32>() / m as f32).sqrt();
+                adv.iter_mut().for_each(|v| *v = (*v - mean) / (sd + 1e-8));
+                let adv = Tensor::from_vec(adv, m, &Device::Cpu).map_err(ce)?;
+                let ret = Tensor::from_vec(pick(&batch.ret, 1), m, &Device::Cpu).map_err(ce)?;
+                let (loss, parts) = self.loss(&x, &a, &old_lp, &adv, &ret).map_err(ce)?;
+                if !parts.iter().all(|v| v.is_finite()) {
+                    return Err(format!(
+                        "training diverged at update {at_update}: the loss is not finite ({parts:?})"
+                    ));
+                }
+                let grads = loss.backward().map_err(ce)?;
+                self.opt.step(&grads, p.max_grad_norm).map_err(ce)?;
+                for (s, v) in sums.iter_mut().zip(parts) {
+                    *s += v;
+                }
+                count += 1.0;
+            }
+            last = sums.map(|s| s / count);
+        }
+        Ok(last)
+    }
+
+    /// The PPO loss of a minibatch and its [`LossParts`].
+    fn loss(
+        &self,
+        x: &Tensor,
+        a: &Tensor,
+        old_lp: &Tensor,
+        adv: &Tensor,
+        ret: &Tensor,
+    ) -> candle_core::Result<(Tensor, LossParts)> {
+        let p = &self.ppo;
+        let (head, v) = self.net.forward(x)?;
+        let (lp, ent) = self.net.log_prob_entropy(&head, a)?;
+        let log_ratio = (&lp - old_lp)?;
+        let ratio = log_ratio.exp()?;
+        let surr1 = (&ratio * adv)?;
+        let surr2 = (ratio.clamp(1.0 - p.clip, 1.0 + p.clip)? * adv)?;
+        let policy_loss = surr1.minimum(&surr2)?.mean_all()?.neg()?;
+        let value_loss = (&v - ret)?.sqr()?.mean_all()?;
+        let entropy = ent.mean_all()?;
+        let loss = ((&policy_loss + (&value_loss * p.value_coef as f64)?)?
+            - (&entropy * p.entropy as f64)?)?;
+        let kl = (ratio.affine(1.0, -1.0)? - &log_ratio)?.mean_all()?;
+        let clipped = ratio
+            .affine(1.0, -1.0)?
+            .abs()?
+            .gt(p.clip as f64)?
+            .to_dtype(candle_core::DType::F32)?;
+        let parts = [
+            policy_loss.to_scalar::<f32>()?,
+            value_loss.to_scalar::<f32>()?,
+            entropy.to_scalar::<f32>()?,
+            kl.to_scalar::<f32>()?,
+            clipped.mean_all()?.to_scalar::<f32>()?,
+        ];
+        Ok((loss, parts))
+    }
+}

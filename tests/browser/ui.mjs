@@ -1,0 +1,213 @@
+// Browser test of the UI in headless Chromium: an agent session's progress rises, the keyboard
+// drives a human session, a second page watches it read-only, study mode hides the 3D view and
+// records the trial, and the results page lists it. Screenshots of every step go to the
+// artifact directory. Any console error or page error fails the test.
+//
+//   node tests/browser/ui.mjs http://127.0.0.1:PORT ARTIFACT_DIR
+//
+// Chromium: $PIRATE_CHROMIUM, else /usr/bin/chromium.
+
+import { mkdirSync, writeFileSync } from "node:fs";
+import { join } from "node:path";
+import { chromium } from "playwright-core";
+import { decodePng, variety } from "./png.mjs";
+
+const [base, artifacts] = process.argv.slice(2);
+if (!base || !artifacts) {
+  console.error("usage: node ui.mjs BASE_URL ARTIFACT_DIR");
+  process.exit(2);
+}
+mkdirSync(artifacts, { recursive: true });
+const executablePath = process.env.PIRATE_CHROMIUM || "/usr/bin/chromium";
+const started = Date.now();
+const problems = [];
+let shots = 0;
+
+const log = (msg) => console.log(`[${((Date.now() - started) / 1000).toFixed(1)} s] ${msg}`);
+
+function watch(page, label) {
+  page.on("console", (m) => {
+    if (m.type() === "error") problems.push(`${label} console error: ${m.text()}`);
+  });
+  page.on("pageerror", (e) => problems.push(`${label} page error: ${e.message}`));
+  page.on("requestfailed", (r) => {
+    const failure = r.failure() ? r.failure().errorText : "";
+    if (!r.url().endsWith(".rrd") && failure !== "net::ERR_ABORTED") {
+      problems.push(`${label} request failed: ${r.url()} ${failure}`);
+    }
+  });
+  page.on("response", (r) => {
+    if (r.status() >= 400) problems.push(`${label} HTTP ${r.status()} for ${r.url()}`);
+  });
+}
+
+async function shot(page, name) {
+  shots += 1;
+  const file = join(artifacts, `${String(shots).padStart(2, "0")}-${name}.png`);
+  await page.screenshot({ path: file });
+  log(`screenshot ${file}`);
+  return file;
+}
+
+/** The element's screenshot must be a picture: many colours, most pixels not the background. */
+async function assertDrawn(page, selector, what, minColours = 12) {
+  const box = await page.locator(selector).boundingBox();
+  if (!box) throw new Error(`${what} is not on the page`);
+  const png = decodePng(await page.screenshot({ clip: box }));
+  const v = variety(png);
+  log(`${what}: ${v.colours} colours, ${(v.differing * 100).toFixed(0)}% of pixels drawn`);
+  if (v.colours < minColours || v.differing < 0.05) {
+    throw new Error(`${what} looks blank (${v.colours} colours, ${(v.differing * 100).toFixed(1)}% drawn)`);
+  }
+}
+
+const number = async (page, selector) => parseFloat(await page.locator(selector).innerText());
+
+async function waitUntil(page, what, fn, arg, timeout = 30000) {
+  try {
+    await page.waitForFunction(fn, arg, { timeout, polling: 100 });
+  } catch (e) {
+    await shot(page, `timeout-${what.replace(/\W+/g, "-")}`);
+    throw new Error(`timed out after ${timeout / 1000} s waiting for ${what}`);
+  }
+}
+
+async function startSession(page, { scenario, controller, speed, mode = "free", operator = "" }) {
+  await page.selectOption("#scenario", scenario);
+  await page.selectOption("#controller", controller);
+  await page.selectOption("#mode", mode);
+  await page.selectOption("#speed", String(speed));
+  if (operator) await page.fill("#operator", operator);
+  await page.click("#start");
+  await waitUntil(page, "the session's first frame", () => document.getElementById("steps").textContent !== "—");
+  return page.evaluate(() => document.getElementById("session-id").textContent);
+}
+
+const browser = await chromium.launch({
+  executablePath,
+  headless: true,
+  // WebGL in SwiftShader; the page composited in software, which keeps screenshots fast.
+  args: ["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-gpu-compositing", "--no-sandbox"],
+});
+const context = await browser.newContext({ viewport: { width: 1440, height: 900 } });
+const page = await context.newPage();
+watch(page, "page");
+let failed = null;
+
+try {
+  log(`opening ${base}/`);
+  await page.goto(`${base}/`);
+  await waitUntil(page, "the scenario list", () => document.querySelectorAll("#scenario option").length > 3);
+  await shot(page, "empty");
+
+  // 1. An agent drives; its progress rises in the panel.
+  const agentId = await startSession(page, { scenario: "eval-5-junction", controller: "agent:scripted", speed: 4 });
+  log(`agent session ${agentId}`);
+  const p0 = await number(page, "#progress");
+  await waitUntil(page, "the agent's progress to rise by 0.6 m", (p) => parseFloat(document.getElementById("progress").textContent) > p + 0.6, p0, 45000);
+  const p1 = await number(page, "#progress");
+  log(`agent progress ${p0.toFixed(2)} → ${p1.toFixed(2)} m`);
+  await assertDrawn(page, "#view3d canvas", "3D view (follow camera)");
+  await shot(page, "agent-follow");
+  await page.click('#cameras button[data-cam="orbit"]');
+  await page.click('#pipe-looks button[data-look="cutaway"]');
+  await page.waitForTimeout(300);
+  await assertDrawn(page, "#view3d canvas", "3D view (orbit, cut-away)");
+  await shot(page, "agent-orbit-cutaway");
+  await page.click('#cameras button[data-cam="follow"]');
+  await page.click('#pipe-looks button[data-look="glass"]');
+  const skill = await page.locator("#skill").innerText();
+  if (!["clamp-drive", "enter-turn", "exit-turn"].includes(skill)) throw new Error(`no skill shown for scripted: ${skill}`);
+  log(`active skill ${skill}`);
+  await page.click("#end");
+  await waitUntil(page, "the agent session to end", () => document.getElementById("conn").textContent !== "live · eval-5-junction" || document.querySelector("#events li b").textContent === "session ended");
+
+  // 2. A human drives with the keyboard; the robot moves.
+  await page.click("#leave");
+  const humanId = await startSession(page, { scenario: "straight-2m", controller: "human", speed: 2 });
+  log(`human session ${humanId}`);
+  await waitUntil(page, "control", () => document.getElementById("role").textContent === "in control");
+  const before = await number(page, "#progress");
+  await page.locator("body").click({ position: { x: 700, y: 500 } });
+  await page.keyboard.down("KeyW");
+  await waitUntil(page, "the commands panel to show the wheels at +1", () => document.querySelector("#commands b").textContent === "1.00", null, 5000);
+  await waitUntil(page, "the robot to move 0.1 m", (b) => parseFloat(document.getElementById("progress").textContent) > b + 0.1, before, 30000);
+  await shot(page, "human-driving");
+  await page.keyboard.up("KeyW");
+  await page.keyboard.press("Digit2");
+  await page.keyboard.down("ArrowUp");
+  await waitUntil(page, "J4 and J5 commanded by the arrow key", () => {
+    const values = [...document.querySelectorAll("#commands b")].map((b) => b.textContent);
+    return values[9] === "1.00" && values[10] === "1.00";
+  }, null, 5000);
+  await page.keyboard.up("ArrowUp");
+  const after = await number(page, "#progress");
+  log(`human progress ${before.toFixed(3)} → ${after.toFixed(3)} m`);
+
+  // 3. A second page watches the human session read-only.
+  const watcher = await context.newPage();
+  watch(watcher, "watcher");
+  await watcher.goto(`${base}/#session=${humanId}&role=watch`);
+  await waitUntil(watcher, "the watcher's frames", () => document.getElementById("steps").textContent !== "—");
+  const role = await watcher.locator("#role").innerText();
+  if (role !== "watching (read-only)") throw new Error(`the watcher's role reads ${role}`);
+  if (!(await watcher.locator("#pause").isDisabled())) throw new Error("a read-only watcher can pause");
+  await shot(watcher, "watcher");
+  await watcher.close();
+  await page.click("#end");
+
+  // 4. Study mode: the 3D view is hidden, the depth image shown; the trial is recorded.
+  await page.click("#leave");
+  const studyId = await startSession(page, {
+    scenario: "straight-2m",
+    controller: "agent:scripted",
+    speed: 8,
+    mode: "study",
+    operator: "browser-test",
+  });
+  log(`study session ${studyId}`);
+  if (await page.locator("#view3d").isVisible()) throw new Error("study mode shows the 3D view");
+  if (!(await page.locator("#study-depth").isVisible())) throw new Error("study mode hides the depth image");
+  if (!(await page.locator("#joints-card").isVisible())) throw new Error("study mode hides the joints");
+  await assertDrawn(page, "#study-depth", "study depth image", 4);
+  await shot(page, "study-running");
+  await waitUntil(page, "the trial to be recorded", () => /Recorded as trial #\d+/.test(document.getElementById("trial-result").textContent), null, 60000);
+  const trialText = await page.locator("#trial-result").innerText();
+  log(`study: ${trialText.replace(/\s+/g, " ")}`);
+  await shot(page, "study-trial-recorded");
+
+  // 5. The results page lists the trial, with the CSV, the plot and the recording link.
+  await page.goto(`${base}/results.html`);
+  await waitUntil(page, "the results table", () => document.querySelectorAll(".results-table tr").length > 1);
+  const row = page.locator('[data-scenario="straight-2m"] tr[data-controller="scripted"]');
+  if ((await row.count()) !== 1) throw new Error("no scripted row for straight-2m on the results page");
+  const trialRow = page.locator(`#trials tr[data-session="${studyId}"]`);
+  await trialRow.waitFor({ timeout: 10000 });
+  const trialCells = await trialRow.innerText();
+  if (!trialCells.includes("browser-test")) throw new Error(`the trial row lacks the operator: ${trialCells}`);
+  const rrd = await trialRow.locator("a.recording").getAttribute("href");
+  const rrdResponse = await page.request.get(`${base}${rrd}`);
+  if (!rrdResponse.ok()) throw new Error(`recording ${rrd}: HTTP ${rrdResponse.status()}`);
+  log(`recording ${rrd}: ${(await rrdResponse.body()).length} bytes`);
+  const csvHref = await page.locator("#csv").getAttribute("href");
+  const csv = await (await page.request.get(`${base}${csvHref}`)).text();
+  if (!csv.startsWith("scenario,controller,trials")) throw new Error(`unexpected CSV: ${csv.slice(0, 80)}`);
+  if ((await page.locator(".plot rect.bar").count()) < 1) throw new Error("the results page has no distance bars");
+  await assertDrawn(page, '[data-scenario="straight-2m"] .plot', "distance plot", 3);
+  await shot(page, "results");
+} catch (e) {
+  failed = e;
+  try {
+    await shot(page, "failure");
+  } catch {
+    /* the page may be gone */
+  }
+}
+
+await browser.close();
+writeFileSync(join(artifacts, "problems.txt"), problems.join("\n"));
+for (const p of problems) console.error(p);
+if (failed) console.error(`FAILED: ${failed.message}`);
+const ok = !failed && problems.length === 0;
+log(ok ? "browser test passed" : `browser test failed (${problems.length} console/page problems)`);
+process.exit(ok ? 0 : 1);

@@ -1,0 +1,188 @@
+// Keyboard and gamepad to the 12-D action (w1..w6, J1..J6; docs/observation.md).
+//
+// The wheels take one drive value (all six, or the front or rear three). The arrow keys and
+// the right stick drive the selected actuator group: a V (both joints together to close or
+// open it, the difference to bend it), J3 or the camera joint J6. A joint in velocity mode
+// gets the stick as its speed; a joint in position mode keeps a set-point that the stick
+// moves, so it holds where it was steered to.
+
+export const ACTUATORS = ["w1", "w2", "w3", "w4", "w5", "w6", "J1", "J2", "J3", "J4", "J5", "J6"];
+
+/** Joint ranges (rad) for position mode: −1..1 spans ±range (docs/observation.md). */
+const JOINT_RANGE = [110, 110, 180, 110, 110, 90].map((d) => (d * Math.PI) / 180);
+
+export const GROUPS = [
+  { id: "front", label: "Front V", joints: [6, 7], key: "1" },
+  { id: "rear", label: "Rear V", joints: [10, 9], key: "2" },
+  { id: "j3", label: "J3", joints: [8], key: "3" },
+  { id: "camera", label: "Camera", joints: [11], key: "4" },
+];
+
+export const WHEEL_SETS = [
+  { id: "all", label: "All wheels", wheels: [0, 1, 2, 3, 4, 5] },
+  { id: "front", label: "Front", wheels: [0, 1, 2] },
+  { id: "rear", label: "Rear", wheels: [3, 4, 5] },
+];
+
+export const SKILLS = [
+  { id: "clamp-drive", label: "Clamp Drive", key: "Z", button: 0 },
+  { id: "enter-turn", label: "Enter Turn", key: "X", button: 1 },
+  { id: "exit-turn", label: "Exit Turn", key: "C", button: 2 },
+];
+
+/** What each key does, for the help. */
+export const KEY_HELP = [
+  ["W / S", "wheels forward / back (the selected wheel set)"],
+  ["Q", "wheel set: all → front → rear"],
+  ["1 2 3 4", "arrow keys drive: front V (J1 J2), rear V (J4 J5), J3, camera J6"],
+  ["↑ / ↓", "selected V: close / open both joints; J3, J6: turn + / −"],
+  ["← / →", "selected V: bend (outer joint against inner); J3, J6: turn − / +"],
+  ["Shift", "fine: a third of the speed"],
+  ["Space (hold)", "brake: wheels and joint speeds 0"],
+  ["Z X C", "skill Clamp Drive, Enter Turn, Exit Turn (human as master)"],
+  ["P / N / R", "pause or resume / one step / reset"],
+  ["F O V", "camera: follow, orbit, nose"],
+  ["T", "pipe: glass → cut-away → opaque"],
+  ["H", "this help"],
+];
+
+/** What each gamepad control does (standard mapping), for the help. */
+export const PAD_HELP = [
+  ["left stick ↕", "wheels forward / back"],
+  ["right stick ↕ ↔", "the selected group, as ↑↓ and ←→"],
+  ["LB / RB", "previous / next group"],
+  ["D-pad ← →", "wheel set"],
+  ["A B X", "skill Clamp Drive, Enter Turn, Exit Turn"],
+  ["Y (hold)", "brake"],
+  ["Start", "pause / resume"],
+];
+
+const DEAD_ZONE = 0.15;
+const FINE = 0.35;
+/** How fast a position set-point moves at full stick, in normalized units per second. */
+const POSITION_RATE = 0.6;
+
+const clamp1 = (x) => Math.max(-1, Math.min(1, x));
+const dead = (x) => (Math.abs(x) < DEAD_ZONE ? 0 : (x - Math.sign(x) * DEAD_ZONE) / (1 - DEAD_ZONE));
+const strongest = (a, b) => (Math.abs(a) >= Math.abs(b) ? a : b);
+
+export class Teleop {
+  /** `hooks` may have `change()` (group or wheel set changed), `skill(id)`, `command(name)`. */
+  constructor(hooks = {}) {
+    this.hooks = hooks;
+    this.keys = new Set();
+    this.group = 0;
+    this.wheelSet = 0;
+    this.targets = new Array(12).fill(0);
+    this.primed = false;
+    this.padButtons = [];
+    this.padName = null;
+    this.action = new Array(12).fill(0);
+    this.active = false;
+    window.addEventListener("keydown", (e) => this.keydown(e));
+    window.addEventListener("keyup", (e) => this.keys.delete(e.code));
+    window.addEventListener("blur", () => this.keys.clear());
+  }
+
+  selectGroup(i) {
+    this.group = (i + GROUPS.length) % GROUPS.length;
+    if (this.hooks.change) this.hooks.change();
+  }
+
+  selectWheelSet(i) {
+    this.wheelSet = (i + WHEEL_SETS.length) % WHEEL_SETS.length;
+    if (this.hooks.change) this.hooks.change();
+  }
+
+  keydown(e) {
+    const t = e.target;
+    if (t && (t.tagName === "INPUT" || t.tagName === "SELECT" || t.tagName === "TEXTAREA")) return;
+    if (e.ctrlKey || e.metaKey || e.altKey) return;
+    const code = e.code;
+    if (code.startsWith("Arrow") || code === "Space") e.preventDefault();
+    if (e.repeat) {
+      this.keys.add(code);
+      return;
+    }
+    this.keys.add(code);
+    const digit = GROUPS.findIndex((g) => `Digit${g.key}` === code || `Numpad${g.key}` === code);
+    if (digit >= 0) this.selectGroup(digit);
+    else if (code === "KeyQ") this.selectWheelSet(this.wheelSet + 1);
+    const skill = SKILLS.find((s) => `Key${s.key}` === code);
+    if (skill && this.hooks.skill) this.hooks.skill(skill.id);
+    const commands = { KeyP: "toggle-pause", KeyN: "step", KeyR: "reset", KeyF: "cam-follow",
+      KeyO: "cam-orbit", KeyV: "cam-nose", KeyT: "pipe-look", KeyH: "help" };
+    if (commands[code] && this.hooks.command) this.hooks.command(commands[code]);
+  }
+
+  /** Starts from the robot's pose: position set-points where the joints are now. */
+  prime(frame) {
+    for (let k = 0; k < 6; k++) this.targets[6 + k] = clamp1(frame.joints[k] / JOINT_RANGE[k]);
+    this.primed = true;
+  }
+
+  /** Forgets the pose, so the next `compute` starts from the robot's joints again. */
+  unprime() {
+    this.primed = false;
+  }
+
+  pad() {
+    const pads = navigator.getGamepads ? Array.from(navigator.getGamepads()).filter(Boolean) : [];
+    const p = pads[0];
+    this.padName = p ? p.id : null;
+    if (!p) return { drive: 0, a: 0, b: 0, brake: false };
+    const pressed = p.buttons.map((b) => b.pressed);
+    const edge = (i) => pressed[i] && !this.padButtons[i];
+    if (edge(4)) this.selectGroup(this.group - 1);
+    if (edge(5)) this.selectGroup(this.group + 1);
+    if (edge(14)) this.selectWheelSet(this.wheelSet - 1);
+    if (edge(15)) this.selectWheelSet(this.wheelSet + 1);
+    for (const s of SKILLS) if (edge(s.button) && this.hooks.skill) this.hooks.skill(s.id);
+    if (edge(9) && this.hooks.command) this.hooks.command("toggle-pause");
+    this.padButtons = pressed;
+    const ax = (i) => dead(p.axes[i] || 0);
+    return { drive: -ax(1), a: -ax(3), b: ax(2), brake: pressed[3] };
+  }
+
+  /** The action to send now, given the latest frame's control modes and `dt` seconds since the last one. */
+  compute(frame, dt) {
+    if (!this.primed && frame) this.prime(frame);
+    const k = this.keys;
+    const key = (pos, neg) => (k.has(pos) ? 1 : 0) - (k.has(neg) ? 1 : 0);
+    const pad = this.pad();
+    const fine = k.has("ShiftLeft") || k.has("ShiftRight") ? FINE : 1;
+    const drive = strongest(key("KeyW", "KeyS"), pad.drive) * fine;
+    const a = strongest(key("ArrowUp", "ArrowDown"), pad.a) * fine;
+    const b = strongest(key("ArrowRight", "ArrowLeft"), pad.b) * fine;
+    const stopped = k.has("Space") || pad.brake;
+    this.active = !stopped && (drive !== 0 || a !== 0 || b !== 0);
+
+    const out = new Array(12).fill(0);
+    const modes = frame ? frame.modes : [];
+    const wheels = WHEEL_SETS[this.wheelSet].wheels;
+    if (!stopped) for (const w of wheels) out[w] = clamp1(drive);
+
+    const group = GROUPS[this.group];
+    const input = new Array(12).fill(0);
+    if (!stopped) {
+      if (group.joints.length === 2) {
+        const [outer, inner] = group.joints;
+        input[outer] = clamp1(a + b);
+        input[inner] = clamp1(a - b);
+      } else {
+        input[group.joints[0]] = clamp1(a + b);
+      }
+    }
+    for (let i = 6; i < 12; i++) {
+      if (modes[i] === "position") {
+        this.targets[i] = clamp1(this.targets[i] + input[i] * POSITION_RATE * dt);
+        out[i] = this.targets[i];
+      } else {
+        out[i] = input[i];
+        if (frame) this.targets[i] = clamp1(frame.joints[i - 6] / JOINT_RANGE[i - 6]);
+      }
+    }
+    this.action = out.map((v) => Math.round(v * 1000) / 1000);
+    return this.action;
+  }
+}

@@ -1,7 +1,9 @@
-// Browser test of the UI in headless Chromium: an agent session's progress rises, the keyboard
-// drives a human session, a second page watches it read-only, study mode hides the 3D view and
-// records the trial, and the results page lists it. Screenshots of every step go to the
-// artifact directory. Any console error or page error fails the test.
+// Browser test of the UI in headless Chromium: an agent session's progress rises and the 3D
+// view draws it (follow, orbit, cut-away), the keyboard drives a human session, a second page
+// watches it read-only, a human master picks skills by button and key, study mode hides the 3D
+// view and records the trial, the results page lists it with its recording and the CSV, and
+// errors show the server's message. Screenshots of every step go to the artifact directory.
+// Any console error, page error or failed request fails the test.
 //
 //   node tests/browser/ui.mjs http://127.0.0.1:PORT ARTIFACT_DIR
 //
@@ -21,13 +23,19 @@ mkdirSync(artifacts, { recursive: true });
 const executablePath = process.env.PIRATE_CHROMIUM || "/usr/bin/chromium";
 const started = Date.now();
 const problems = [];
+/** Requests to this URL part are expected to fail (the step that checks error messages). */
+let expectedFailure = null;
 let shots = 0;
 
 const log = (msg) => console.log(`[${((Date.now() - started) / 1000).toFixed(1)} s] ${msg}`);
 
+const expected = (url) => expectedFailure !== null && url.includes(expectedFailure);
+
 function watch(page, label) {
   page.on("console", (m) => {
-    if (m.type() === "error") problems.push(`${label} console error: ${m.text()}`);
+    if (m.type() === "error" && !expected(m.location().url || "")) {
+      problems.push(`${label} console error: ${m.text()}`);
+    }
   });
   page.on("pageerror", (e) => problems.push(`${label} page error: ${e.message}`));
   page.on("requestfailed", (r) => {
@@ -37,7 +45,7 @@ function watch(page, label) {
     }
   });
   page.on("response", (r) => {
-    if (r.status() >= 400) problems.push(`${label} HTTP ${r.status()} for ${r.url()}`);
+    if (r.status() >= 400 && !expected(r.url())) problems.push(`${label} HTTP ${r.status()} for ${r.url()}`);
   });
 }
 
@@ -83,6 +91,11 @@ async function startSession(page, { scenario, controller, speed, mode = "free", 
   return page.evaluate(() => document.getElementById("session-id").textContent);
 }
 
+async function endSession(page) {
+  await page.click("#end");
+  await waitUntil(page, "the session to end", () => document.getElementById("conn").textContent === "no session");
+}
+
 const browser = await chromium.launch({
   executablePath,
   headless: true,
@@ -119,11 +132,9 @@ try {
   const skill = await page.locator("#skill").innerText();
   if (!["clamp-drive", "enter-turn", "exit-turn"].includes(skill)) throw new Error(`no skill shown for scripted: ${skill}`);
   log(`active skill ${skill}`);
-  await page.click("#end");
-  await waitUntil(page, "the agent session to end", () => document.getElementById("conn").textContent !== "live · eval-5-junction" || document.querySelector("#events li b").textContent === "session ended");
+  await endSession(page);
 
   // 2. A human drives with the keyboard; the robot moves.
-  await page.click("#leave");
   const humanId = await startSession(page, { scenario: "straight-2m", controller: "human", speed: 2 });
   log(`human session ${humanId}`);
   await waitUntil(page, "control", () => document.getElementById("role").textContent === "in control");
@@ -141,6 +152,11 @@ try {
     return values[9] === "1.00" && values[10] === "1.00";
   }, null, 5000);
   await page.keyboard.up("ArrowUp");
+  await page.keyboard.press("KeyH");
+  await page.locator("#help").waitFor({ state: "visible", timeout: 5000 });
+  if ((await page.locator("#help-keys tr").count()) < 10) throw new Error("the key help is short");
+  await shot(page, "key-help");
+  await page.click("#help-close");
   const after = await number(page, "#progress");
   log(`human progress ${before.toFixed(3)} → ${after.toFixed(3)} m`);
 
@@ -154,10 +170,21 @@ try {
   if (!(await watcher.locator("#pause").isDisabled())) throw new Error("a read-only watcher can pause");
   await shot(watcher, "watcher");
   await watcher.close();
-  await page.click("#end");
+  await endSession(page);
 
-  // 4. Study mode: the 3D view is hidden, the depth image shown; the trial is recorded.
-  await page.click("#leave");
+  // 4. Human as master: the skill buttons and keys choose the scripted agent's skill.
+  await startSession(page, { scenario: "straight-2m", controller: "master:scripted", speed: 1 });
+  await waitUntil(page, "control of the master session", () => document.getElementById("role").textContent === "in control");
+  if (!(await page.locator("#skill-buttons").isVisible())) throw new Error("no skill buttons for a human master");
+  await page.click('#skills button[data-skill="enter-turn"]');
+  await waitUntil(page, "the skill to become enter-turn", () => document.getElementById("skill").textContent === "enter-turn", null, 10000);
+  await page.locator("body").click({ position: { x: 700, y: 500 } });
+  await page.keyboard.press("KeyZ");
+  await waitUntil(page, "key Z to choose clamp-drive", () => document.getElementById("skill").textContent === "clamp-drive", null, 10000);
+  await shot(page, "human-master");
+  await endSession(page);
+
+  // 5. Study mode: the 3D view is hidden, the depth image shown; the trial is recorded.
   const studyId = await startSession(page, {
     scenario: "straight-2m",
     controller: "agent:scripted",
@@ -176,7 +203,7 @@ try {
   log(`study: ${trialText.replace(/\s+/g, " ")}`);
   await shot(page, "study-trial-recorded");
 
-  // 5. The results page lists the trial, with the CSV, the plot and the recording link.
+  // 6. The results page lists the trial, with the CSV, the plot and the recording link.
   await page.goto(`${base}/results.html`);
   await waitUntil(page, "the results table", () => document.querySelectorAll(".results-table tr").length > 1);
   const row = page.locator('[data-scenario="straight-2m"] tr[data-controller="scripted"]');
@@ -195,6 +222,15 @@ try {
   if ((await page.locator(".plot rect.bar").count()) < 1) throw new Error("the results page has no distance bars");
   await assertDrawn(page, '[data-scenario="straight-2m"] .plot', "distance plot", 3);
   await shot(page, "results");
+
+  // 7. Errors are shown: the server's message for a missing session, the form's own check.
+  expectedFailure = "/api/sessions/no-such-session";
+  await page.goto(`${base}/#session=no-such-session&role=watch`);
+  await waitUntil(page, "the server's error message", () => document.getElementById("toasts").textContent.includes("session `no-such-session` does not exist"));
+  await page.selectOption("#mode", "study");
+  await page.click("#start");
+  await waitUntil(page, "the missing operator message", () => document.getElementById("toasts").textContent.includes("needs the operator's name"));
+  await shot(page, "errors-shown");
 } catch (e) {
   failed = e;
   try {

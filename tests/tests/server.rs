@@ -257,6 +257,27 @@ async fn an_agent_session_runs_to_the_end_and_its_trial_is_in_the_results() {
     let file = dir.0.join("downloaded.rrd");
     std::fs::write(&file, &bytes).unwrap();
     verify_rrd(&file);
+
+    // Once the session is gone, its recording comes from the file its episode end wrote.
+    let deleted = reqwest::Client::new()
+        .delete(format!("http://{addr}/api/sessions/{id}"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(deleted.status().as_u16(), 204);
+    let kept = reqwest::get(format!("http://{addr}/api/sessions/{id}/recording.rrd"))
+        .await
+        .unwrap();
+    assert_eq!(kept.status().as_u16(), 200);
+    assert!(kept.bytes().await.unwrap().starts_with(b"RRF2"));
+    for missing in ["s999-00000000", "..%2Fstudy"] {
+        let r = reqwest::get(format!(
+            "http://{addr}/api/sessions/{missing}/recording.rrd"
+        ))
+        .await
+        .unwrap();
+        assert_eq!(r.status().as_u16(), 404, "{missing}");
+    }
 }
 
 /// `rerun rrd verify` (PyPI `rerun-sdk`, installed by `.ci/run`) accepts the file. Without the

@@ -19,6 +19,7 @@ const state = {
   scenarios: [],
   agents: [],
   sentTimes: [],
+  shownTrials: new Set(),
 };
 
 const view = new View3D($("view3d"));
@@ -281,7 +282,7 @@ async function showTrial(detail) {
   for (let i = 0; i < 20 && !trial; i++) {
     try {
       const list = await api.trials({ scenario: info.scenario, limit: 20 });
-      trial = list.find((t) => t.session_id === info.id && (!f || t.steps === f.steps)) || null;
+      trial = list.find((t) => t.session_id === info.id && !state.shownTrials.has(t.id)) || null;
     } catch (e) {
       showError(e, "Cannot read the trials");
       return;
@@ -289,6 +290,7 @@ async function showTrial(detail) {
     if (!trial) await new Promise((r) => setTimeout(r, 250));
   }
   if (state.info !== info) return;
+  if (trial) state.shownTrials.add(trial.id);
   const lines = trial
     ? `Recorded as trial <b>#${trial.id}</b>${trial.operator ? ` for <b>${escapeHtml(trial.operator)}</b>` : ""}:
        ${trial.success ? '<span class="success">reached the end</span>' : '<span class="failure">did not reach the end</span>'},
@@ -374,10 +376,9 @@ function renderSession() {
   conn.textContent = connected ? `live · ${info.scenario}` : info ? "disconnected" : "no session";
   conn.className = `badge ${connected ? "ok" : info ? "warn" : ""}`;
   const role = $("role");
-  role.classList.toggle("hidden", !connected);
   const inControl = connected && state.socket.inControl;
   role.textContent = inControl ? "in control" : "watching (read-only)";
-  role.className = `badge ${inControl ? "ok" : ""}`;
+  role.className = `badge ${inControl ? "ok" : ""}${connected ? "" : " hidden"}`;
   $("session-id").textContent = info ? info.id : "";
   document.body.classList.toggle("study", !!(info && info.mode === "study" && state.role === "drive"));
   $("study-operator").textContent = info && info.operator ? info.operator : "";
@@ -452,7 +453,8 @@ function sendLoop() {
     $("gamepad").textContent = pads.length ? pads[0].id.slice(0, 28) : "no gamepad";
     if (!drivesActions()) {
       if (takesSkills()) teleop.pad();
-      $("sent-rate").textContent = state.socket && state.info && state.info.controller !== "human" ? "(applied by the agent)" : "";
+      const agent = state.info && state.info.controller !== "human";
+      $("sent-rate").textContent = !state.socket ? "" : agent ? "(applied by the agent)" : "(last applied)";
       return;
     }
     const action = teleop.compute(state.frame, dt);
@@ -475,10 +477,15 @@ function wire() {
   $("reset").addEventListener("click", () => command("reset"));
   $("leave").addEventListener("click", detach);
   $("end").addEventListener("click", async () => {
-    if (!state.info) return;
+    const info = state.info;
+    if (!info) return;
+    if (state.socket) state.socket.closedByUs = true;
     try {
-      await api.remove(state.info.id);
+      await api.remove(info.id);
+      toast(`Session ${info.id} ended; its trials and recording stay on the results page.`, "good");
+      if (state.info === info) detach();
     } catch (e) {
+      if (state.socket) state.socket.closedByUs = false;
       showError(e, "Cannot end the session");
     }
     refreshSessions();
@@ -510,7 +517,7 @@ function wire() {
 async function resumeFromHash() {
   const params = new URLSearchParams(location.hash.slice(1));
   const id = params.get("session");
-  if (!id) return;
+  if (!id || (state.info && state.info.id === id)) return;
   try {
     const info = await api.session(id);
     attach(info, params.get("role") === "drive" ? "drive" : "watch");
@@ -529,3 +536,4 @@ setInterval(refreshSessions, 3000);
 await loadCatalogue();
 await refreshSessions();
 await resumeFromHash();
+window.addEventListener("hashchange", resumeFromHash);

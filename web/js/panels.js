@@ -144,6 +144,13 @@ export class Panels {
     this.wallStart = performance.now();
     $("skill-log").replaceChildren();
     $("skill").textContent = "—";
+    $("skill").style.background = "";
+    for (const id of ["sim-time", "wall-time", "steps", "controller-name", "inputs", "end-reason", "progress", "distance", "reward"]) {
+      $(id).textContent = "—";
+    }
+    $("status").textContent = "—";
+    $("status").className = "badge";
+    $("progress-bar").style.width = "0";
     this.drawTimeline(0);
     this.drawRewards();
   }

@@ -48,10 +48,10 @@ export const KEY_HELP = [
 
 /** What each gamepad control does (standard mapping), for the help. */
 export const PAD_HELP = [
-  ["left stick ↕", "wheels forward / back"],
-  ["right stick ↕ ↔", "the selected group, as ↑↓ and ←→"],
+  ["left\u00a0stick\u00a0↕", "wheels forward / back"],
+  ["right\u00a0stick\u00a0↕↔", "the selected group, as ↑↓ and ←→"],
   ["LB / RB", "previous / next group"],
-  ["D-pad ← →", "wheel set"],
+  ["D-pad\u00a0←→", "wheel set"],
   ["A B X", "skill Clamp Drive, Enter Turn, Exit Turn"],
   ["Y (hold)", "brake"],
   ["Start", "pause / resume"],

@@ -27,6 +27,9 @@ pub struct AppState {
     pub db: Arc<StudyDb>,
     /// Who may control.
     pub access: Arc<Access>,
+    /// Where sessions are recorded as `ID.rrd` (`None`: not recorded); recordings of sessions
+    /// that are gone are served from here.
+    pub recordings: Option<PathBuf>,
 }
 
 /// How to run a server.
@@ -96,6 +99,7 @@ pub async fn start(config: ServerConfig) -> anyhow::Result<Running> {
         manager: manager.clone(),
         db,
         access: Arc::new(access),
+        recordings: config.sessions.recordings.clone(),
     };
     let listener = tokio::net::TcpListener::bind(config.addr).await?;
     let addr = listener.local_addr()?;

@@ -156,19 +156,46 @@ pub async fn control_session(
     Json(s.info()).into_response()
 }
 
-/// `GET /api/sessions/{id}/recording.rrd`: the session's rerun recording so far.
+/// Whether `id` can name a recording file: 1 to 64 ASCII letters, digits, `-` or `_` (session
+/// ids are `s<n>-<hex>`), so it never reaches outside the recordings directory.
+fn plain_id(id: &str) -> bool {
+    (1..=64).contains(&id.len())
+        && id
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+}
+
+/// `GET /api/sessions/{id}/recording.rrd`: the session's rerun recording so far; for a
+/// session that is gone (deleted, expired, or from an earlier run of the server), the file
+/// its last episode end wrote to the recordings directory.
 pub async fn recording(State(st): State<AppState>, Path(id): Path<String>) -> Response {
-    let Some(s) = st.manager.get(&id) else {
-        return no_session(&id);
+    let read = match st.manager.get(&id) {
+        Some(s) => {
+            let Some(rec) = s.recorder.clone() else {
+                return error(
+                    StatusCode::NOT_FOUND,
+                    CODE_NOT_FOUND,
+                    format!("session `{id}` is not recorded"),
+                );
+            };
+            tokio::task::spawn_blocking(move || rec.bytes()).await
+        }
+        None => {
+            let Some(file) = st
+                .recordings
+                .as_ref()
+                .filter(|_| plain_id(&id))
+                .map(|dir| dir.join(format!("{id}.rrd")))
+                .filter(|f| f.is_file())
+            else {
+                return no_session(&id);
+            };
+            tokio::task::spawn_blocking(move || {
+                std::fs::read(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))
+            })
+            .await
+        }
     };
-    let Some(rec) = s.recorder.clone() else {
-        return error(
-            StatusCode::NOT_FOUND,
-            CODE_NOT_FOUND,
-            format!("session `{id}` is not recorded"),
-        );
-    };
-    let read = tokio::task::spawn_blocking(move || rec.bytes()).await;
     match read {
         Ok(Ok(bytes)) => (
             [

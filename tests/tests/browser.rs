@@ -30,10 +30,15 @@ fn artifact_dir() -> PathBuf {
         .unwrap_or_else(|| repo().join("target/browser-artifacts"))
 }
 
-fn chromium() -> Option<PathBuf> {
-    let path = std::env::var_os("PIRATE_CHROMIUM")
+/// Where chromium should be: `$PIRATE_CHROMIUM`, else Debian's `/usr/bin/chromium`.
+fn chromium_path() -> PathBuf {
+    std::env::var_os("PIRATE_CHROMIUM")
         .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"));
+        .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"))
+}
+
+fn chromium() -> Option<PathBuf> {
+    let path = chromium_path();
     path.is_file().then_some(path)
 }
 
@@ -44,7 +49,10 @@ fn missing() -> Option<String> {
         return Some("node is not installed".into());
     }
     if chromium().is_none() {
-        return Some("chromium is not at /usr/bin/chromium (or $PIRATE_CHROMIUM)".into());
+        return Some(format!(
+            "chromium is not at {} (apt-get install chromium, or set PIRATE_CHROMIUM)",
+            chromium_path().display()
+        ));
     }
     let pw = repo().join("tests/browser/node_modules/playwright-core");
     if !pw.is_dir() {

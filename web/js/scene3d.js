@@ -25,6 +25,8 @@ const COLORS = {
 /** Renders per second at most (frames come at 30 Hz), and with software WebGL. */
 const MAX_FPS = 30;
 const MAX_FPS_SOFTWARE = 15;
+/** Canvas pixels per CSS pixel with software WebGL: fewer pixels to fill and composite. */
+const SOFTWARE_PIXEL_RATIO = 0.75;
 
 /** Normal force above which a wheel counts as on the wall (N). */
 const CONTACT_N = 0.2;
@@ -86,7 +88,7 @@ export class View3D {
     this.container = container;
     this.software = softwareWebGL();
     this.renderer = new THREE.WebGLRenderer({ antialias: !this.software });
-    this.renderer.setPixelRatio(this.software ? 1 : Math.min(window.devicePixelRatio || 1, 2));
+    this.renderer.setPixelRatio(this.software ? SOFTWARE_PIXEL_RATIO : Math.min(window.devicePixelRatio || 1, 2));
     this.renderer.setClearColor(COLORS.background);
     container.prepend(this.renderer.domElement);
 

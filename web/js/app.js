@@ -276,7 +276,7 @@ async function showTrial(detail) {
   const box = $("trial-result");
   const f = state.frame;
   const summary = f ? `${f.distance_m.toFixed(2)} m in ${formatSeconds(f.sim_time_s)}` : "";
-  box.innerHTML = `<h3>Episode over: ${detail}</h3><div class="dim">${summary}. Looking up the recorded trial…</div>`;
+  box.innerHTML = `<h3>Episode over: ${escapeHtml(detail)}</h3><div class="dim">${summary}. Looking up the recorded trial…</div>`;
   box.classList.remove("hidden");
   let trial = null;
   for (let i = 0; i < 20 && !trial; i++) {
@@ -427,8 +427,8 @@ async function refreshSessions() {
         const el = document.createElement("div");
         el.className = `session-item${state.info && state.info.id === s.id ? " current" : ""}`;
         const who = s.human_master ? `human master · ${s.controller}` : s.controller;
-        el.innerHTML = `<div class="top"><b class="mono">${s.id}</b><span class="badge ${s.status}">${s.status}</span></div>
-          <div class="dim">${escapeHtml(s.scenario)} · ${escapeHtml(who)} · ${s.mode}${s.operator ? ` · ${escapeHtml(s.operator)}` : ""}</div>
+        el.innerHTML = `<div class="top"><b class="mono">${escapeHtml(s.id)}</b><span class="badge ${escapeHtml(s.status)}">${escapeHtml(s.status)}</span></div>
+          <div class="dim">${escapeHtml(s.scenario)} · ${escapeHtml(who)} · ${escapeHtml(s.mode)}${s.operator ? ` · ${escapeHtml(s.operator)}` : ""}</div>
           <div class="dim">${s.progress_m.toFixed(2)} m · episode ${s.episodes} · ${s.viewers} viewer${s.viewers === 1 ? "" : "s"}</div>`;
         const buttons = document.createElement("div");
         buttons.className = "buttons";

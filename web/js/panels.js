@@ -129,8 +129,10 @@ export class Panels {
       const m = meter();
       cell(row).append(m.el);
       const cells = [cell(row, "num"), cell(row, "num"), cell(row)];
+      const tag = document.createElement(name(i).startsWith("J") ? "span" : "i");
+      cells[2].append(tag);
       table.append(row);
-      return { m, cells };
+      return { m, cells, tag };
     });
   }
 
@@ -209,7 +211,8 @@ export class Panels {
       row.cells[0].textContent = `${deg.toFixed(1)}°`;
       row.cells[1].textContent = fmt(f.joint_speeds[i]);
       const mode = f.modes[6 + i];
-      row.cells[2].innerHTML = `<span class="mode ${mode}">${mode === "position" ? "pos" : "vel"}</span>`;
+      row.tag.className = `mode ${mode === "position" ? "position" : "velocity"}`;
+      row.tag.textContent = mode === "position" ? "pos" : "vel";
     });
     f.wheel_speeds.forEach((speed, i) => {
       const row = this.wheels[i];
@@ -217,10 +220,16 @@ export class Panels {
       row.cells[0].textContent = fmt(speed);
       row.cells[1].textContent = fmt(f.wheel_forces_n[i], 1);
       const on = f.wheel_forces_n[i] > 0.2;
-      row.cells[2].innerHTML = `<i class="contact${on ? " on" : ""}" title="${on ? "on the wall" : "free"}"></i>`;
+      row.tag.className = `contact${on ? " on" : ""}`;
+      row.tag.title = on ? "on the wall" : "free";
     });
-    const tag = (label, on) => `<span class="clamp-tag${on ? " on" : ""}">${label} ${on ? "clamped" : "free"}</span>`;
-    $("clamp-state").innerHTML = tag("front", f.clamped[0]) + tag("rear", f.clamped[1]);
+    const tag = (label, on) => {
+      const span = document.createElement("span");
+      span.className = `clamp-tag${on ? " on" : ""}`;
+      span.textContent = `${label} ${on ? "clamped" : "free"}`;
+      return span;
+    };
+    $("clamp-state").replaceChildren(tag("front", f.clamped[0]), tag("rear", f.clamped[1]));
   }
 
   /** Shows the action last sent (`sent`) or, when this viewer sends none, the last one applied. */
@@ -241,7 +250,10 @@ export class Panels {
       this.timeline.push({ skill, t0: f.sim_time_s, t1: f.sim_time_s });
       if (skill) {
         const li = document.createElement("li");
-        li.innerHTML = `<b class="skill-${skill}">${skill}</b> at ${formatSeconds(f.sim_time_s)}, ${fmt(f.progress_m)} m`;
+        const b = document.createElement("b");
+        b.className = `skill-${skill}`;
+        b.textContent = skill;
+        li.append(b, ` at ${formatSeconds(f.sim_time_s)}, ${fmt(f.progress_m)} m`);
         $("skill-log").prepend(li);
       }
       const chip = $("skill");

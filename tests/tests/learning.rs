@@ -67,8 +67,10 @@ fn a_run_trains_resumes_exports_and_plots() {
     assert_eq!((first.steps, updates), (200, vec![2]));
     assert!(first.card.is_some(), "a finished run exports");
     // A checkpoint of another configuration is refused, not silently mixed in.
-    let other = train(
-        &config(400),
+    let mut other = config(200);
+    other.seed = 10;
+    let refused = train(
+        &other,
         &run_dir,
         None,
         "test",
@@ -76,11 +78,24 @@ fn a_run_trains_resumes_exports_and_plots() {
         |_, _| {},
         || false,
     );
-    assert!(other.unwrap_err().contains("another configuration"));
+    assert!(refused.unwrap_err().contains("another configuration"));
+    // Raising total_steps extends the finished run.
+    let mut extended = Vec::new();
+    let longer = train(
+        &config(300),
+        &run_dir,
+        None,
+        "test",
+        "inline",
+        |s, _| extended.push(s.update),
+        || false,
+    )
+    .unwrap();
+    assert_eq!((longer.steps, extended), (300, vec![3]));
     let curve = std::fs::read_to_string(run_dir.join("curve.csv")).unwrap();
     let lines: Vec<&str> = curve.lines().collect();
     assert_eq!(lines[0], CURVE_HEADER);
-    assert_eq!(lines.len(), 3, "{curve}");
+    assert_eq!(lines.len(), 4, "{curve}");
     // The exported model loads through the ONNX contract and drives an episode.
     let card = first.card.unwrap();
     let mut policy = onnx::load_policy(&card).unwrap();

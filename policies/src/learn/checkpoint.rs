@@ -101,7 +101,7 @@ pub fn read_state(dir: &Path) -> Result<TrainState, String> {
 /// returns the wall time trained so far.
 pub fn load(trainer: &mut Trainer, dir: &Path) -> Result<f64, String> {
     let state = read_state(dir)?;
-    if state.config != trainer.config {
+    if !trainer.config.continues(&state.config) {
         return Err(format!(
             "the checkpoint in {} was made with another configuration",
             dir.display()

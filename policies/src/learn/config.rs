@@ -211,6 +211,17 @@ impl TrainConfig {
         Self::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))
     }
 
+    /// Whether a checkpoint made under `other` can continue under `self`: everything but
+    /// `total_steps` and `checkpoint_every` must agree (raising `total_steps` extends a run).
+    pub fn continues(&self, other: &TrainConfig) -> bool {
+        let strip = |c: &TrainConfig| TrainConfig {
+            total_steps: 0,
+            checkpoint_every: 0,
+            ..c.clone()
+        };
+        strip(self) == strip(other)
+    }
+
     /// Checks values that TOML types cannot; names the first bad field.
     pub fn validate(&self) -> Result<(), String> {
         let p = &self.ppo;

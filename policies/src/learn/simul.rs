@@ -406,7 +406,7 @@ pub fn load(t: &mut SimulTrainer, dir: &Path) -> Fallible<f64> {
         .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let state: SimulState =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    if state.config != t.config {
+    if !t.config.continues(&state.config) {
         return Err(format!(
             "the checkpoint in {} was made with another configuration",
             dir.display()

@@ -458,3 +458,81 @@ async fn a_human_master_picks_the_skills_of_the_scripted_agent() {
     assert_eq!(frame["skill"], "clamp-drive", "{frame}");
     assert!(frame["progress_m"].as_f64().unwrap() > 0.7, "{frame}");
 }
+
+/// A free loopback port (bound, then released).
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_live_rerun_viewer_receives_the_session() {
+    let dir = Scratch::new("live");
+    let port = free_port();
+    let saved = dir.0.join("live.rrd");
+    // `rerun --save` listens for SDK connections and writes what arrives to a file.
+    let child = std::process::Command::new("rerun")
+        .arg("--save")
+        .arg(&saved)
+        .args(["--port", &port.to_string()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn();
+    let mut child = match child {
+        Ok(c) => c,
+        Err(e) if std::env::var_os("PIRATE_REQUIRE_RERUN").is_none() => {
+            eprintln!("rerun CLI not found ({e}); live streaming not tested");
+            return;
+        }
+        Err(e) => panic!("PIRATE_REQUIRE_RERUN is set but the rerun CLI is missing: {e}"),
+    };
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(Instant::now() < deadline, "rerun never listened on {port}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let mut cfg = config(&dir, None, 4);
+    cfg.sessions.rerun_live = Some(format!("rerun+http://127.0.0.1:{port}/proxy"));
+    let addr = app::start(cfg).await.unwrap().addr;
+    let (status, info) = create(
+        addr,
+        json!({"scenario": "straight-2m", "controller": "naive-drive", "speed": 16.0}),
+    )
+    .await;
+    assert_eq!(status, 201, "{info}");
+    let id = info["id"].as_str().unwrap().to_string();
+    let mut ws = connect(addr, &id).await;
+    while next_of(&mut ws, "event", Duration::from_secs(60)).await["event"] != "episode_ended" {}
+    drop(ws);
+    let deleted = reqwest::Client::new()
+        .delete(format!("http://{addr}/api/sessions/{id}"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(deleted.status().as_u16(), 204);
+    // The stream flushes when the session's recorder goes; give the viewer side a moment.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let bytes = loop {
+        let bytes = std::fs::read(&saved).unwrap_or_default();
+        let has_id = bytes.windows(id.len()).any(|w| w == id.as_bytes());
+        if (bytes.len() > 20_000 && has_id) || Instant::now() > deadline {
+            break bytes;
+        }
+        tokio::time::sleep(Duration::from_millis(250)).await;
+    };
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(
+        bytes.starts_with(b"RRF2"),
+        "{} bytes, not an .rrd",
+        bytes.len()
+    );
+    assert!(bytes.len() > 20_000, "only {} bytes arrived", bytes.len());
+    assert!(
+        bytes.windows(id.len()).any(|w| w == id.as_bytes()),
+        "the session's recording id never arrived"
+    );
+}

@@ -5,6 +5,7 @@
 #
 #   bash policies/results.sh                # uses `cargo run --release`
 #   PIRATE_BIN=/path/to/pirate bash policies/results.sh
+#   SKIP_TABLE=1 bash policies/results.sh   # curves and plots only (the table takes ~25 min)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${PIRATE_BIN:-"cargo run --release --"}
@@ -28,5 +29,6 @@ $BIN train plot --column mean_distance_m --title "dynamic-5-junction: distance f
     --group "SRL VISUAL=runs/srl-visual/seed-1" --group "SRL kinematic=runs/srl-kinematic/seed-1" \
     --group "HRL SIMUL=runs/hrl-simul/seed-1" \
     --out "$out/training-dynamic-5.png"
+[ -n "${SKIP_TABLE:-}" ] && exit 0
 $BIN table --agents scripted,naive-drive,srl-kinematic,srl-visual,hrl-simul,hrl-visual \
     --out "$out/table.md"

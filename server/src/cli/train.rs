@@ -274,3 +274,41 @@ fn grid(args: GridArgs) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_grid_is_table_iii() {
+        let base = TrainConfig::from_toml(
+            "name = \"g\"\nregime = \"srl\"\ntotal_steps = 10\n[env]\nscenarios = [\"straight-2m\"]\nstate_set = \"kinematic\"\n",
+        )
+        .unwrap();
+        let variants = grid_variants();
+        assert_eq!(variants.len(), 3 + 2 * 2 * 2 + 3 * 2);
+        let edited: Vec<TrainConfig> = variants
+            .iter()
+            .map(|(_, edit)| {
+                let mut c = base.clone();
+                edit(&mut c);
+                c.validate().unwrap();
+                c
+            })
+            .collect();
+        let lrs: Vec<f64> = edited[..3].iter().map(|c| c.ppo.lr).collect();
+        assert_eq!(lrs, vec![1e-4, 1e-5, 1e-6]);
+        assert!(edited
+            .iter()
+            .any(|c| (c.ppo.clip, c.ppo.gae_lambda, c.ppo.entropy) == (0.1, 0.95, 0.01)));
+        assert!(edited
+            .iter()
+            .any(|c| (c.ppo.train_batch, c.ppo.minibatch) == (2000, 100)));
+        let tags: std::collections::HashSet<&String> = variants.iter().map(|(t, _)| t).collect();
+        assert_eq!(
+            tags.len(),
+            variants.len(),
+            "each variant has its own run directory"
+        );
+    }
+}

@@ -27,6 +27,7 @@ train hrl-visual-enter-turn 1
 train hrl-visual-exit-turn 1
 train hrl-visual 1
 train srl-visual 1
+train hrl-simul 1
 
 # The state-set study (paper Fig. 5): curves only, two seeds each.
 for seed in 1 2; do

@@ -2,7 +2,7 @@
 //! the next update depends on (JSON: counters, RNG position, observation statistics, each
 //! env's running episode). Resuming from one continues the run exactly.
 
-use std::collections::{HashMap, VecDeque};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use rand::SeedableRng;
@@ -11,8 +11,8 @@ use serde::{Deserialize, Serialize};
 
 use super::config::TrainConfig;
 use super::normalizer::Normalizer;
-use super::ppo::Trainer;
-use super::vec_env::{EpisodeStats, SlotState};
+use super::ppo::{Progress, Trainer};
+use super::vec_env::SlotState;
 
 /// File of the tensors in a run directory.
 pub const TENSORS_FILE: &str = "checkpoint.safetensors";
@@ -24,12 +24,9 @@ pub const STATE_FILE: &str = "checkpoint.json";
 pub struct TrainState {
     /// The run's configuration.
     pub config: TrainConfig,
-    /// Environment steps so far.
-    pub steps: u64,
-    /// Updates so far.
-    pub updates: u64,
-    /// Episodes finished so far.
-    pub episodes: u64,
+    /// How far the run has got.
+    #[serde(flatten)]
+    pub progress: Progress,
     /// Adam steps taken so far.
     pub adam_step: u64,
     /// Wall time spent training so far, over all sessions (s).
@@ -40,8 +37,6 @@ pub struct TrainState {
     pub norm: Normalizer,
     /// Each env's running episode.
     pub envs: Vec<SlotState>,
-    /// The recent episodes of the learning curve.
-    pub recent: Vec<EpisodeStats>,
 }
 
 /// Writes a file through a temporary beside it, so a crash never leaves half a checkpoint.
@@ -68,15 +63,12 @@ pub fn save(trainer: &Trainer, wall_s: f64, dir: &Path) -> Result<(), String> {
     })?;
     let state = TrainState {
         config: trainer.config.clone(),
-        steps: trainer.steps,
-        updates: trainer.updates,
-        episodes: trainer.episodes,
+        progress: trainer.progress.clone(),
         adam_step: trainer.learner.opt.step,
         wall_s,
         rng: (trainer.rng.get_seed(), trainer.rng.get_word_pos()),
         norm: trainer.learner.norm.clone(),
         envs: trainer.envs.state(),
-        recent: trainer.recent.iter().cloned().collect(),
     };
     let json = serde_json::to_string(&state).map_err(|e| e.to_string())?;
     write_atomic(&dir.join(STATE_FILE), |p| {
@@ -125,14 +117,11 @@ pub fn load(trainer: &mut Trainer, dir: &Path) -> Result<f64, String> {
         .opt
         .load(&adam, state.adam_step)
         .map_err(|e| format!("{}: {e}", path.display()))?;
-    trainer.steps = state.steps;
-    trainer.updates = state.updates;
-    trainer.episodes = state.episodes;
+    trainer.progress = state.progress;
     let mut rng = ChaCha8Rng::from_seed(state.rng.0);
     rng.set_word_pos(state.rng.1);
     trainer.rng = rng;
     trainer.learner.norm = state.norm;
-    trainer.recent = VecDeque::from(state.recent);
     trainer.envs.restore(state.envs)?;
     Ok(state.wall_s)
 }

@@ -97,6 +97,36 @@ fn outcome(info: &Info) -> (f32, bool) {
     (info.progress_m, info.end == Some(EndReason::Success))
 }
 
+/// One control step of `env` under `skill`'s mask and modes (Table II), or the flat Table I
+/// modes without a skill.
+fn step_as(env: &mut Env, skill: Option<Skill>, action: &Action) -> EnvStep {
+    let step = match skill {
+        Some(skill) => {
+            env.set_control_modes(&skill.modes());
+            env.step(&skill.apply_mask(action))
+        }
+        None => {
+            env.set_control_modes(&DEFAULT_MODES);
+            env.step(action)
+        }
+    };
+    let (distance_m, success) = outcome(&step.info);
+    EnvStep {
+        obs: step.obs,
+        reward: step.reward,
+        terminated: step.terminated,
+        truncated: step.truncated,
+        distance_m,
+        success,
+    }
+}
+
+/// The skill a discrete action names (its first value, an index into [`Skill::ALL`]).
+fn chosen_skill(values: &[f32]) -> Skill {
+    let k = values.first().map_or(0, |v| v.clamp(0.0, 2.0) as usize);
+    Skill::ALL[k]
+}
+
 /// Clamps a sampled action into [−1, 1]; a non-finite value becomes 0.
 fn to_action(values: &[f32]) -> Action {
     let mut a = [0.0; 12];
@@ -147,26 +177,7 @@ impl TrainEnv for PipeEnv {
 
     fn step(&mut self, values: &[f32]) -> EnvStep {
         let env = &mut self.pipes.envs[self.pipes.current];
-        let action = to_action(values);
-        let step = match self.skill {
-            Some(skill) => {
-                env.set_control_modes(&skill.modes());
-                env.step(&skill.apply_mask(&action))
-            }
-            None => {
-                env.set_control_modes(&DEFAULT_MODES);
-                env.step(&action)
-            }
-        };
-        let (distance_m, success) = outcome(&step.info);
-        EnvStep {
-            obs: step.obs,
-            reward: step.reward,
-            terminated: step.terminated,
-            truncated: step.truncated,
-            distance_m,
-            success,
-        }
+        step_as(env, self.skill, &to_action(values))
     }
 }
 
@@ -207,8 +218,7 @@ impl TrainEnv for MasterEnv {
     }
 
     fn step(&mut self, values: &[f32]) -> EnvStep {
-        let k = values.first().map_or(0, |v| v.clamp(0.0, 2.0) as usize);
-        let skill = Skill::ALL[k];
+        let skill = chosen_skill(values);
         let env = &mut self.pipes.envs[self.pipes.current];
         let policy = &mut self.skills[skill.index()];
         policy.activate(&Context {
@@ -225,12 +235,8 @@ impl TrainEnv for MasterEnv {
             if n > 0 && policy.done(&ctx) {
                 break;
             }
-            let action = match policy.act(&ctx) {
-                Ok(cmd) => skill.apply_mask(&cmd.action),
-                Err(_) => [0.0; 12],
-            };
-            env.set_control_modes(&skill.modes());
-            let step = env.step(&action);
+            let action = policy.act(&ctx).map_or([0.0; 12], |cmd| cmd.action);
+            let step = step_as(env, Some(skill), &action);
             reward += step.reward;
             self.obs = step.obs;
             (terminated, truncated) = (step.terminated, step.truncated);
@@ -281,20 +287,12 @@ impl TrainEnv for SimulEnv {
     }
 
     fn step(&mut self, values: &[f32]) -> EnvStep {
-        let k = values.first().map_or(0, |v| v.clamp(0.0, 2.0) as usize);
-        let skill = Skill::ALL[k];
+        let skill = chosen_skill(values);
         let env = &mut self.pipes.envs[self.pipes.current];
-        let action = to_action(values.get(1..).unwrap_or_default());
-        env.set_control_modes(&skill.modes());
-        let step = env.step(&skill.apply_mask(&action));
-        let (distance_m, success) = outcome(&step.info);
-        EnvStep {
-            obs: step.obs,
-            reward: step.reward,
-            terminated: step.terminated,
-            truncated: step.truncated,
-            distance_m,
-            success,
-        }
+        step_as(
+            env,
+            Some(skill),
+            &to_action(values.get(1..).unwrap_or_default()),
+        )
     }
 }

@@ -9,8 +9,9 @@ use rand_chacha::ChaCha8Rng;
 
 use super::config::TrainConfig;
 use super::env::TrainEnv;
-use super::learner::{gae, Batch, Fallible, Learner};
+use super::learner::{gae, Batch, Fallible, Learner, LossParts};
 use super::vec_env::{EpisodeStats, VecEnv};
+use serde::{Deserialize, Serialize};
 
 /// Episodes the learning curve averages over.
 pub const CURVE_WINDOW: usize = 20;
@@ -54,7 +55,14 @@ pub struct Trainer {
     pub envs: VecEnv,
     /// Sampling and shuffling RNG.
     pub rng: ChaCha8Rng,
-    /// Environment steps so far.
+    /// How far it has got.
+    pub progress: Progress,
+}
+
+/// How far a run has got: counters, and the recent episodes the learning curve averages.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    /// Environment (control) steps so far.
     pub steps: u64,
     /// Updates so far.
     pub updates: u64,
@@ -64,29 +72,42 @@ pub struct Trainer {
     pub recent: VecDeque<EpisodeStats>,
 }
 
-/// Records a finished episode in a curve window.
-pub fn remember(recent: &mut VecDeque<EpisodeStats>, ep: EpisodeStats) {
-    recent.push_back(ep);
-    if recent.len() > CURVE_WINDOW {
-        recent.pop_front();
-    }
-}
-
-/// Mean reward, distance and success rate of a curve window (NaN when empty).
-pub fn window_means(recent: &VecDeque<EpisodeStats>) -> [f32; 3] {
-    let n = recent.len() as f32;
-    let mean = |f: fn(&EpisodeStats) -> f32| {
-        if n == 0.0 {
-            f32::NAN
-        } else {
-            recent.iter().map(f).sum::<f32>() / n
+impl Progress {
+    /// Counts a finished episode.
+    pub fn episode(&mut self, ep: EpisodeStats) {
+        self.episodes += 1;
+        self.recent.push_back(ep);
+        if self.recent.len() > CURVE_WINDOW {
+            self.recent.pop_front();
         }
-    };
-    [
-        mean(|e| e.reward),
-        mean(|e| e.distance_m),
-        mean(|e| f32::from(u8::from(e.success))),
-    ]
+    }
+
+    /// The stats of the update just counted: the curve window's means, the learner's last
+    /// loss parts, and the steps per second since `steps_before` at `started`.
+    pub fn stats(&self, parts: LossParts, steps_before: u64, started: Instant) -> UpdateStats {
+        let n = self.recent.len() as f32;
+        let mean = |f: fn(&EpisodeStats) -> f32| {
+            if n == 0.0 {
+                f32::NAN
+            } else {
+                self.recent.iter().map(f).sum::<f32>() / n
+            }
+        };
+        UpdateStats {
+            update: self.updates,
+            steps: self.steps,
+            episodes: self.episodes,
+            mean_reward: mean(|e| e.reward),
+            mean_distance_m: mean(|e| e.distance_m),
+            success_rate: mean(|e| f32::from(u8::from(e.success))),
+            policy_loss: parts[0],
+            value_loss: parts[1],
+            entropy: parts[2],
+            approx_kl: parts[3],
+            clip_frac: parts[4],
+            steps_per_s: (self.steps - steps_before) as f32 / started.elapsed().as_secs_f32(),
+        }
+    }
 }
 
 impl Trainer {
@@ -106,10 +127,7 @@ impl Trainer {
             rng: ChaCha8Rng::seed_from_u64(config.seed ^ 0x7070_6f00),
             learner,
             envs,
-            steps: 0,
-            updates: 0,
-            episodes: 0,
-            recent: VecDeque::new(),
+            progress: Progress::default(),
             config,
         })
     }
@@ -143,12 +161,11 @@ impl Trainer {
                 rewards[k].push(r);
                 dones[k].push(s.episode.is_some());
                 if let Some(ep) = s.episode {
-                    self.episodes += 1;
-                    remember(&mut self.recent, ep);
+                    self.progress.episode(ep);
                 }
             }
             raw.extend(current);
-            self.steps += n as u64;
+            self.progress.steps += n as u64;
         }
         let last_v = self.learner.values(self.envs.obs())?;
         let mut batch = Batch::default();
@@ -163,32 +180,17 @@ impl Trainer {
     /// One PPO iteration: collect a batch, then `epochs` passes of minibatch SGD.
     pub fn update(&mut self) -> Fallible<UpdateStats> {
         let started = Instant::now();
-        let steps_before = self.steps;
+        let steps_before = self.progress.steps;
         let batch = self.collect()?;
-        let last = self
-            .learner
-            .learn(&mut self.rng, &batch, self.updates + 1)?;
-        self.updates += 1;
-        let [mean_reward, mean_distance_m, success_rate] = window_means(&self.recent);
-        Ok(UpdateStats {
-            update: self.updates,
-            steps: self.steps,
-            episodes: self.episodes,
-            mean_reward,
-            mean_distance_m,
-            success_rate,
-            policy_loss: last[0],
-            value_loss: last[1],
-            entropy: last[2],
-            approx_kl: last[3],
-            clip_frac: last[4],
-            steps_per_s: (self.steps - steps_before) as f32 / started.elapsed().as_secs_f32(),
-        })
+        let at = self.progress.updates + 1;
+        let parts = self.learner.learn(&mut self.rng, &batch, at)?;
+        self.progress.updates = at;
+        Ok(self.progress.stats(parts, steps_before, started))
     }
 
     /// Whether the run has reached `total_steps`.
     pub fn finished(&self) -> bool {
-        self.steps >= self.config.total_steps
+        self.progress.steps >= self.config.total_steps
     }
 }
 
@@ -323,7 +325,7 @@ branch = [32]
             assert_eq!(va, vb, "parameter {name} differs after resume");
         }
         assert_eq!(next_a.policy_loss, next_b.policy_loss);
-        assert_eq!((a.steps, a.episodes), (b.steps, b.episodes));
+        assert_eq!(a.progress, b.progress);
         // A checkpoint of another configuration is refused.
         let mut other = c;
         other.seed = 4;

@@ -127,10 +127,10 @@ impl Run for Trainer {
         Trainer::finished(self)
     }
     fn steps(&self) -> u64 {
-        self.steps
+        self.progress.steps
     }
     fn updates(&self) -> u64 {
-        self.updates
+        self.progress.updates
     }
     fn save(&self, wall_s: f64, dir: &Path) -> Result<(), String> {
         checkpoint::save(self, wall_s, dir)
@@ -142,8 +142,17 @@ impl Run for Trainer {
             Regime::Skill => (Role::Skill, None),
             _ => (Role::Master, c.skills_from.as_deref().map(skill_sources)),
         };
-        let notes = format!("{} updates on {} envs", self.updates, c.num_envs);
-        let card = card(c, &c.name, role, c.skill, self.steps, made, skills, &notes);
+        let notes = format!("{} updates on {} envs", self.progress.updates, c.num_envs);
+        let card = card(
+            c,
+            &c.name,
+            role,
+            c.skill,
+            self.progress.steps,
+            made,
+            skills,
+            &notes,
+        );
         write_model(&self.learner, &card, dir)
     }
 }
@@ -156,10 +165,10 @@ impl Run for SimulTrainer {
         SimulTrainer::finished(self)
     }
     fn steps(&self) -> u64 {
-        self.steps
+        self.progress.steps
     }
     fn updates(&self) -> u64 {
-        self.updates
+        self.progress.updates
     }
     fn save(&self, wall_s: f64, dir: &Path) -> Result<(), String> {
         simul::save(self, wall_s, dir)
@@ -168,7 +177,7 @@ impl Run for SimulTrainer {
         let c = &self.config;
         let notes = format!(
             "HRL SIMUL: master and skills trained together, {} batches on {} envs",
-            self.updates, c.num_envs
+            self.progress.updates, c.num_envs
         );
         for s in Skill::ALL {
             let name = format!("{}-{}", c.name, s.name());
@@ -177,7 +186,7 @@ impl Run for SimulTrainer {
                 &name,
                 Role::Skill,
                 Some(s),
-                self.steps,
+                self.progress.steps,
                 made,
                 None,
                 &notes,
@@ -190,7 +199,7 @@ impl Run for SimulTrainer {
             &c.name,
             Role::Master,
             None,
-            self.steps,
+            self.progress.steps,
             made,
             skills,
             &notes,

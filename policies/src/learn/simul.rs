@@ -4,7 +4,7 @@
 //! its own steps (a segment ends with its option, bootstrapped from its value), the master
 //! from its decisions (reward: the sum over the option).
 
-use std::collections::{HashMap, VecDeque};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -17,8 +17,8 @@ use super::config::TrainConfig;
 use super::env::{ActionSpace, SimulEnv, TrainEnv};
 use super::learner::{gae, Batch, Fallible, Learner, LossParts};
 use super::normalizer::Normalizer;
-use super::ppo::{remember, window_means, UpdateStats};
-use super::vec_env::{EpisodeStats, SlotState, VecEnv};
+use super::ppo::{Progress, UpdateStats};
+use super::vec_env::{SlotState, VecEnv};
 use crate::executor::OPTION_STEPS;
 use crate::skill::Skill;
 
@@ -74,14 +74,8 @@ pub struct SimulTrainer {
     pub envs: VecEnv,
     /// Sampling and shuffling RNG.
     pub rng: ChaCha8Rng,
-    /// Control steps so far.
-    pub steps: u64,
-    /// Updates (batches) so far.
-    pub updates: u64,
-    /// Episodes finished so far.
-    pub episodes: u64,
-    /// The last finished episodes, for the curve.
-    pub recent: VecDeque<EpisodeStats>,
+    /// How far it has got (an update is one batch).
+    pub progress: Progress,
     options: Vec<Option<OpenOption>>,
     master_seqs: Vec<MasterSeq>,
 }
@@ -133,10 +127,7 @@ impl SimulTrainer {
             rng: ChaCha8Rng::seed_from_u64(config.seed ^ 0x7369_6d75),
             master,
             skills,
-            steps: 0,
-            updates: 0,
-            episodes: 0,
-            recent: VecDeque::new(),
+            progress: Progress::default(),
             options: vec![None; n],
             master_seqs: vec![MasterSeq::default(); n],
             config,
@@ -197,7 +188,7 @@ impl SimulTrainer {
     /// steps, the master once it has `master_batch` decisions.
     pub fn update(&mut self) -> Fallible<UpdateStats> {
         let started = Instant::now();
-        let steps_before = self.steps;
+        let steps_before = self.progress.steps;
         let n = self.envs.len();
         let t_len = self.config.ppo.train_batch.div_ceil(n);
         let gamma = self.config.ppo.gamma;
@@ -259,14 +250,13 @@ impl SimulTrainer {
                     self.close_option(k, false, None)?;
                 }
                 if let Some(ep) = st.episode {
-                    self.episodes += 1;
-                    remember(&mut self.recent, ep);
+                    self.progress.episode(ep);
                 }
             }
-            self.steps += n as u64;
+            self.progress.steps += n as u64;
         }
-        self.updates += 1;
-        let (lambda, at) = (self.config.ppo.gae_lambda, self.updates);
+        self.progress.updates += 1;
+        let (lambda, at) = (self.config.ppo.gae_lambda, self.progress.updates);
         for s in 0..3 {
             let mut batch = Batch::default();
             for (k, seq) in seqs[s].iter().enumerate() {
@@ -313,26 +303,12 @@ impl SimulTrainer {
             parts = self.master.learn(&mut self.rng, &batch, at)?;
             self.master.norm.update(&master_raw);
         }
-        let [mean_reward, mean_distance_m, success_rate] = window_means(&self.recent);
-        Ok(UpdateStats {
-            update: self.updates,
-            steps: self.steps,
-            episodes: self.episodes,
-            mean_reward,
-            mean_distance_m,
-            success_rate,
-            policy_loss: parts[0],
-            value_loss: parts[1],
-            entropy: parts[2],
-            approx_kl: parts[3],
-            clip_frac: parts[4],
-            steps_per_s: (self.steps - steps_before) as f32 / started.elapsed().as_secs_f32(),
-        })
+        Ok(self.progress.stats(parts, steps_before, started))
     }
 
     /// Whether the run has reached `total_steps`.
     pub fn finished(&self) -> bool {
-        self.steps >= self.config.total_steps
+        self.progress.steps >= self.config.total_steps
     }
 
     fn learners(&self) -> Vec<(String, &Learner)> {
@@ -348,15 +324,13 @@ impl SimulTrainer {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct SimulState {
     config: TrainConfig,
-    steps: u64,
-    updates: u64,
-    episodes: u64,
+    #[serde(flatten)]
+    progress: Progress,
     wall_s: f64,
     rng: ([u8; 32], u128),
     norms: Vec<Normalizer>,
     adam_steps: Vec<u64>,
     envs: Vec<SlotState>,
-    recent: Vec<EpisodeStats>,
     options: Vec<Option<OpenOption>>,
     master_seqs: Vec<MasterSeq>,
 }
@@ -380,15 +354,12 @@ pub fn save(t: &SimulTrainer, wall_s: f64, dir: &Path) -> Fallible<()> {
     let learners = t.learners();
     let state = SimulState {
         config: t.config.clone(),
-        steps: t.steps,
-        updates: t.updates,
-        episodes: t.episodes,
+        progress: t.progress.clone(),
         wall_s,
         rng: (t.rng.get_seed(), t.rng.get_word_pos()),
         norms: learners.iter().map(|(_, l)| l.norm.clone()).collect(),
         adam_steps: learners.iter().map(|(_, l)| l.opt.step).collect(),
         envs: t.envs.state(),
-        recent: t.recent.iter().cloned().collect(),
         options: t.options.clone(),
         master_seqs: t.master_seqs.clone(),
     };
@@ -434,13 +405,10 @@ pub fn load(t: &mut SimulTrainer, dir: &Path) -> Fallible<f64> {
             .map_err(|e| format!("{}: {e}", tpath.display()))?;
         l.norm = state.norms[i].clone();
     }
-    t.steps = state.steps;
-    t.updates = state.updates;
-    t.episodes = state.episodes;
+    t.progress = state.progress;
     let mut rng = ChaCha8Rng::from_seed(state.rng.0);
     rng.set_word_pos(state.rng.1);
     t.rng = rng;
-    t.recent = VecDeque::from(state.recent);
     t.options = state.options;
     t.master_seqs = state.master_seqs;
     t.envs.restore(state.envs)?;
@@ -543,6 +511,6 @@ branch = [16]
             b.learners().iter().map(|(_, l)| params(l)).collect(),
         );
         assert_eq!(pa, pb);
-        assert_eq!((a.steps, a.episodes), (b.steps, b.episodes));
+        assert_eq!(a.progress, b.progress);
     }
 }

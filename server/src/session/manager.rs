@@ -207,15 +207,6 @@ impl SessionManager {
         );
         env.reset(seed);
         let scene = Scene::from_env(&id, seed, &env);
-        let spec = SessionSpec {
-            id: id.clone(),
-            scenario: req.scenario.clone(),
-            seed,
-            controller: req.controller.clone(),
-            human_master: req.human_master,
-            mode: req.mode,
-            operator: req.operator.clone(),
-        };
         let info = SessionInfo {
             id: id.clone(),
             scenario: req.scenario.clone(),
@@ -233,6 +224,7 @@ impl SessionManager {
             viewers: 0,
             created_at_ms: now_ms(),
         };
+        let spec = SessionSpec::of(&info);
         let recorder = self.config.recordings.as_ref().and_then(|dir| {
             Recorder::start(
                 &id,

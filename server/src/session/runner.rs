@@ -35,6 +35,21 @@ pub struct SessionSpec {
     pub operator: Option<String>,
 }
 
+impl SessionSpec {
+    /// The fixed part of a new session's summary.
+    pub fn of(info: &SessionInfo) -> Self {
+        Self {
+            id: info.id.clone(),
+            scenario: info.scenario.clone(),
+            seed: info.seed,
+            controller: info.controller.clone(),
+            human_master: info.human_master,
+            mode: info.mode,
+            operator: info.operator.clone(),
+        }
+    }
+}
+
 /// A command for the session thread.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SessionCommand {

@@ -36,7 +36,7 @@ pub enum Command {
     /// The comparison table: agents on the evaluation pipe and unseen networks, with noise,
     /// and the study's human trials.
     Table(table::TableArgs),
-    /// Train a policy with PPO (SRL, a skill, or a master over frozen skills); plot curves.
+    /// Train with PPO (SRL, a skill, a master over frozen skills, or HRL SIMUL); plot curves.
     Train(train::TrainArgs),
 }
 

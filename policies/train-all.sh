@@ -29,6 +29,13 @@ train hrl-visual 1
 train srl-visual 1
 train hrl-simul 1
 
+# An additional agent, not one of the paper's from-scratch rows: HRL VISUAL warm-started by
+# behaviour cloning (DAgger) of the scripted experts, then fine-tuned by PPO.
+train hrl-visual-bc-clamp-drive 1
+train hrl-visual-bc-enter-turn 1
+train hrl-visual-bc-exit-turn 1
+train hrl-visual-bc 1
+
 # The state-set study (paper Fig. 5): curves only, two seeds each.
 for seed in 1 2; do
     for c in fig5-kinematic-static fig5-kinematic-dynamic fig5-visual-static fig5-visual-dynamic; do

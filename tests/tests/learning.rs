@@ -175,3 +175,90 @@ branch = [16]
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A tiny warm-started run: `regime`-specific lines, behaviour cloning of the scripted expert
+/// in two rounds of 60 labels (the expert's, then the clone's), then PPO; returns the rounds
+/// of the run directory's warm-start report and the card text.
+fn warm_started(name: &str, lines: &str) -> (Vec<serde_json::Value>, String) {
+    let dir = std::env::temp_dir().join(format!("pirate-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let config = TrainConfig::from_toml(&format!(
+        r#"
+name = "{name}"
+total_steps = 40
+num_envs = 2
+{lines}
+[ppo]
+train_batch = 40
+minibatch = 20
+epochs = 1
+[net]
+trunk = 16
+branch = [16]
+[warm_start]
+expert = "scripted"
+steps = 120
+rounds = 2
+noise = 0.1
+epochs = 40
+"#
+    ))
+    .unwrap();
+    let run_dir = dir.join("run");
+    let out = train(
+        &config,
+        &run_dir,
+        Some(&dir.join("models")),
+        "test",
+        "inline",
+        |_, _| {},
+        || false,
+    )
+    .unwrap();
+    let report = std::fs::read_to_string(run_dir.join("warm_start.json")).unwrap();
+    let card = std::fs::read_to_string(out.card.unwrap()).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let rounds: Vec<serde_json::Value> = serde_json::from_str(&report).unwrap();
+    assert_eq!(rounds.len(), 2);
+    assert_eq!(
+        (&rounds[0]["driver"], &rounds[1]["driver"]),
+        (&"expert".into(), &"clone".into())
+    );
+    assert_eq!(
+        (&rounds[0]["steps"], &rounds[1]["steps"]),
+        (&60.into(), &60.into())
+    );
+    (rounds, card)
+}
+
+#[test]
+fn a_skill_is_warm_started_by_cloning_the_scripted_skill_within_whole_tasks() {
+    let (rounds, card) = warm_started(
+        "tiny-bc-enter-turn",
+        r#"regime = "skill"
+skill = "enter-turn"
+[env]
+scenarios = ["static-3-junction"]
+state_set = "kinematic"
+max_steps = 3000
+within = "scripted""#,
+    );
+    assert!(rounds[1]["nll"].as_f64().unwrap().is_finite());
+    assert!(card.contains("behaviour cloning"), "{card}");
+}
+
+#[test]
+fn a_master_is_warm_started_by_cloning_the_rule_based_masters_choices() {
+    let (rounds, card) = warm_started(
+        "tiny-bc-master",
+        r#"regime = "master"
+skills_from = "scripted"
+[env]
+scenarios = ["static-3-junction"]
+state_set = "kinematic"
+max_steps = 3000"#,
+    );
+    // Three skills, so a knowing clone beats ln 3.
+    assert!(rounds[1]["nll"].as_f64().unwrap() < 1.0, "{rounds:?}");
+    assert!(card.contains("\"role\": \"master\""), "{card}");
+}

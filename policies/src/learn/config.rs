@@ -61,6 +61,55 @@ pub struct TrainConfig {
     /// every batch of `ppo.train_batch` control steps).
     #[serde(default = "default_master_batch")]
     pub master_batch: usize,
+    /// Behaviour cloning from an expert before PPO (an additional, clearly named agent; the
+    /// paper's rows train from scratch).
+    #[serde(default)]
+    pub warm_start: Option<WarmStartConfig>,
+}
+
+/// Behaviour cloning (DAgger) as a warm start: round 0 records the expert driving, with
+/// Gaussian noise on its actions (or random choices for a master); later rounds let the clone
+/// drive by its mean action while the expert labels every state; after each round the
+/// network is fitted to all labels so far (policy log-likelihood and Monte-Carlo value).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WarmStartConfig {
+    /// The agent whose actions are cloned; `scripted` (the privileged scripted experts).
+    pub expert: String,
+    /// Labelled steps (decisions for a master) over all rounds and envs.
+    pub steps: u64,
+    /// Rounds of collection and fitting; round 0 is the expert's, the rest the clone's.
+    #[serde(default = "default_rounds")]
+    pub rounds: u32,
+    /// Standard deviation of the noise on the expert's executed actions in round 0; for a
+    /// master, the probability of a random choice instead.
+    #[serde(default)]
+    pub noise: f32,
+    /// Passes over the data after each round.
+    #[serde(default = "default_bc_epochs")]
+    pub epochs: usize,
+    /// Adam learning rate of the fit.
+    #[serde(default = "default_bc_lr")]
+    pub lr: f64,
+    /// Minibatch size of the fit.
+    #[serde(default = "default_bc_minibatch")]
+    pub minibatch: usize,
+}
+
+fn default_rounds() -> u32 {
+    3
+}
+
+fn default_bc_epochs() -> usize {
+    10
+}
+
+fn default_bc_lr() -> f64 {
+    1e-3
+}
+
+fn default_bc_minibatch() -> usize {
+    256
 }
 
 fn default_master_batch() -> usize {
@@ -103,6 +152,11 @@ pub struct EnvSection {
     /// `i` and `k` (kept away from the evaluation seeds 0..1000).
     #[serde(default)]
     pub seed_offset: u64,
+    /// Regime `skill`: train the skill inside whole tasks run by this hierarchical agent
+    /// (`scripted`), which acts whenever its master picks another skill; absent: the skill
+    /// acts for the whole episode (its specialised environment).
+    #[serde(default)]
+    pub within: Option<String>,
 }
 
 fn one() -> f32 {
@@ -257,6 +311,45 @@ impl TrainConfig {
         if let Some((_, why)) = checks.iter().find(|(ok, _)| !ok) {
             return Err(why.to_string());
         }
+        if let Some(w) = &self.warm_start {
+            let checks: [(bool, &str); 6] = [
+                (
+                    w.expert == crate::onnx::card::SCRIPTED,
+                    "`warm_start.expert` must be `scripted`",
+                ),
+                (
+                    matches!(self.regime, Regime::Skill | Regime::Master),
+                    "`warm_start` is for regimes `skill` and `master`",
+                ),
+                (
+                    w.rounds > 0 && w.steps >= u64::from(w.rounds) * self.num_envs as u64,
+                    "`warm_start.steps` must give every round and env a step",
+                ),
+                (
+                    w.noise >= 0.0 && w.noise.is_finite(),
+                    "`warm_start.noise` must be non-negative",
+                ),
+                (w.epochs > 0, "`warm_start.epochs` must be positive"),
+                (
+                    w.lr > 0.0 && w.lr.is_finite() && w.minibatch > 0,
+                    "`warm_start.lr` and `warm_start.minibatch` must be positive",
+                ),
+            ];
+            if let Some((_, why)) = checks.iter().find(|(ok, _)| !ok) {
+                return Err(why.to_string());
+            }
+        }
+        if self.env.within.is_some() && self.regime != Regime::Skill {
+            return Err("`env.within` is only for regime `skill`".into());
+        }
+        if self
+            .env
+            .within
+            .as_deref()
+            .is_some_and(|w| w != crate::onnx::card::SCRIPTED)
+        {
+            return Err("`env.within` must be `scripted`".into());
+        }
         match (self.regime, self.skill, &self.skills_from) {
             (Regime::Skill, None, _) => Err("regime `skill` needs `skill`".into()),
             (Regime::Master, _, None) => Err("regime `master` needs `skills_from`".into()),
@@ -307,5 +400,9 @@ state_set = "kinematic"
         assert!(TrainConfig::from_toml(&batch)
             .unwrap_err()
             .contains("ppo.minibatch"));
+        let warm = format!("{MINIMAL}[warm_start]\nexpert = \"scripted\"\nsteps = 100\n");
+        assert!(TrainConfig::from_toml(&warm)
+            .unwrap_err()
+            .contains("regimes `skill` and `master`"));
     }
 }

@@ -6,8 +6,8 @@ use pirate_sim::env::{Action, EndReason, Env, EnvConfig, Info};
 use pirate_sim::robot::DEFAULT_MODES;
 use pirate_sim::scenario::{self, Scenario};
 
-use crate::executor::{SkillSet, OPTION_STEPS};
-use crate::policy::Context;
+use crate::executor::{Master, SkillSet, OPTION_STEPS};
+use crate::policy::{Context, Policy};
 use crate::skill::Skill;
 
 /// The action space of a trained policy.
@@ -60,16 +60,27 @@ pub trait TrainEnv: Send {
     fn reset(&mut self, seed: u64) -> Vec<f32>;
     /// Applies one action (already sampled; continuous values may leave [−1, 1]).
     fn step(&mut self, action: &[f32]) -> EnvStep;
+
+    /// The expert's action for the current state, for behaviour cloning; call it once per
+    /// step, before `step` (an expert may keep state). Fails if the env has no expert.
+    fn expert_action(&mut self) -> Result<Vec<f32>, String> {
+        Err("this environment has no expert".into())
+    }
 }
 
 /// The pipe environments of a run: one [`Env`] per scenario, the episode seed choosing which.
-struct Pipes {
+pub(super) struct Pipes {
     envs: Vec<Env>,
     current: usize,
 }
 
 impl Pipes {
-    fn new(scenarios: &[String], config: &EnvConfig) -> Result<Self, String> {
+    /// The environment of the running episode, to step.
+    pub(super) fn env_mut(&mut self) -> &mut Env {
+        &mut self.envs[self.current]
+    }
+
+    pub(super) fn new(scenarios: &[String], config: &EnvConfig) -> Result<Self, String> {
         let envs = scenarios
             .iter()
             .map(|name| {
@@ -83,23 +94,23 @@ impl Pipes {
         Ok(Self { envs, current: 0 })
     }
 
-    fn env(&self) -> &Env {
+    pub(super) fn env(&self) -> &Env {
         &self.envs[self.current]
     }
 
-    fn reset(&mut self, seed: u64) -> Vec<f32> {
+    pub(super) fn reset(&mut self, seed: u64) -> Vec<f32> {
         self.current = (seed % self.envs.len() as u64) as usize;
         self.envs[self.current].reset(seed).0
     }
 }
 
-fn outcome(info: &Info) -> (f32, bool) {
+pub(super) fn outcome(info: &Info) -> (f32, bool) {
     (info.progress_m, info.end == Some(EndReason::Success))
 }
 
 /// One control step of `env` under `skill`'s mask and modes (Table II), or the flat Table I
 /// modes without a skill.
-fn step_as(env: &mut Env, skill: Option<Skill>, action: &Action) -> EnvStep {
+pub(super) fn step_as(env: &mut Env, skill: Option<Skill>, action: &Action) -> EnvStep {
     let step = match skill {
         Some(skill) => {
             env.set_control_modes(&skill.modes());
@@ -128,7 +139,7 @@ fn chosen_skill(values: &[f32]) -> Skill {
 }
 
 /// Clamps a sampled action into [−1, 1]; a non-finite value becomes 0.
-fn to_action(values: &[f32]) -> Action {
+pub(super) fn to_action(values: &[f32]) -> Action {
     let mut a = [0.0; 12];
     for (a, v) in a.iter_mut().zip(values) {
         *a = if v.is_finite() {
@@ -140,10 +151,32 @@ fn to_action(values: &[f32]) -> Action {
     a
 }
 
-/// The robot under a flat policy (Table I modes) or under one skill (its Table II mask and modes).
+/// An env's expert with the context it judges (the current observation and state), or an
+/// error if the env has none.
+fn judged<'a, E: ?Sized>(
+    expert: &'a mut Option<Box<E>>,
+    obs: &'a [f32],
+    pipes: &'a Pipes,
+) -> Result<(&'a mut E, Context<'a>), String> {
+    let expert = expert
+        .as_deref_mut()
+        .ok_or("this environment has no expert")?;
+    Ok((
+        expert,
+        Context {
+            obs,
+            env: pipes.env(),
+        },
+    ))
+}
+
+/// The robot under a flat policy (Table I modes) or under one skill (its Table II mask and
+/// modes), optionally with an expert that labels each state.
 pub struct PipeEnv {
     pipes: Pipes,
     skill: Option<Skill>,
+    expert: Option<Box<dyn Policy>>,
+    obs: Vec<f32>,
 }
 
 impl PipeEnv {
@@ -156,7 +189,15 @@ impl PipeEnv {
         Ok(Self {
             pipes: Pipes::new(scenarios, config)?,
             skill,
+            expert: None,
+            obs: Vec::new(),
         })
+    }
+
+    /// The same env with `expert` (run as the env's skill) answering [`TrainEnv::expert_action`].
+    pub fn with_expert(mut self, expert: Box<dyn Policy>) -> Self {
+        self.expert = Some(expert);
+        self
     }
 }
 
@@ -172,21 +213,41 @@ impl TrainEnv for PipeEnv {
     }
 
     fn reset(&mut self, seed: u64) -> Vec<f32> {
-        self.pipes.reset(seed)
+        self.obs = self.pipes.reset(seed);
+        if let Some(expert) = &mut self.expert {
+            expert.reset(seed);
+            expert.activate(&Context {
+                obs: &self.obs,
+                env: self.pipes.env(),
+            });
+        }
+        self.obs.clone()
     }
 
     fn step(&mut self, values: &[f32]) -> EnvStep {
         let env = &mut self.pipes.envs[self.pipes.current];
-        step_as(env, self.skill, &to_action(values))
+        let step = step_as(env, self.skill, &to_action(values));
+        if self.expert.is_some() {
+            self.obs.clone_from(&step.obs);
+        }
+        step
+    }
+
+    fn expert_action(&mut self) -> Result<Vec<f32>, String> {
+        let (expert, ctx) = judged(&mut self.expert, &self.obs, &self.pipes)?;
+        let command = expert.act(&ctx).map_err(|e| format!("expert: {e}"))?;
+        Ok(command.action.to_vec())
     }
 }
 
 /// A master's decision process: each step picks a skill, which runs up to [`OPTION_STEPS`]
 /// control steps (or until it says it is done); the reward is the sum over those steps.
+/// Optionally an expert master labels each decision.
 pub struct MasterEnv {
     pipes: Pipes,
     skills: SkillSet,
     obs: Vec<f32>,
+    expert: Option<Box<dyn Master>>,
 }
 
 impl MasterEnv {
@@ -196,7 +257,14 @@ impl MasterEnv {
             pipes: Pipes::new(scenarios, config)?,
             skills,
             obs: Vec::new(),
+            expert: None,
         })
+    }
+
+    /// The same env with `expert` answering [`TrainEnv::expert_action`] with its choice.
+    pub fn with_expert(mut self, expert: Box<dyn Master>) -> Self {
+        self.expert = Some(expert);
+        self
     }
 }
 
@@ -214,7 +282,16 @@ impl TrainEnv for MasterEnv {
         for (k, s) in self.skills.iter_mut().enumerate() {
             s.reset(seed.wrapping_add(k as u64 + 1));
         }
+        if let Some(expert) = &mut self.expert {
+            expert.reset(seed);
+        }
         self.obs.clone()
+    }
+
+    fn expert_action(&mut self) -> Result<Vec<f32>, String> {
+        let (expert, ctx) = judged(&mut self.expert, &self.obs, &self.pipes)?;
+        let skill = expert.choose(&ctx).map_err(|e| format!("expert: {e}"))?;
+        Ok(vec![skill.index() as f32])
     }
 
     fn step(&mut self, values: &[f32]) -> EnvStep {

@@ -160,6 +160,28 @@ impl Learner {
         v.to_vec1().map_err(ce)
     }
 
+    /// The deterministic action for each raw observation: the Gaussian mean, or the most
+    /// likely choice of a categorical head.
+    pub fn greedy(&self, rows: &[Vec<f32>]) -> Fallible<Vec<Vec<f32>>> {
+        let x = Self::tensor(self.normalised(rows), rows.len())?;
+        let (head, _) = self.net.forward(&x).map_err(ce)?;
+        let head: Vec<Vec<f32>> = head.to_vec2().map_err(ce)?;
+        Ok(match self.net.space {
+            ActionSpace::Continuous { .. } => head,
+            ActionSpace::Discrete(_) => head
+                .iter()
+                .map(|logits| {
+                    let best = logits
+                        .iter()
+                        .enumerate()
+                        .max_by(|a, b| a.1.total_cmp(b.1))
+                        .map_or(0, |(k, _)| k);
+                    vec![best as f32]
+                })
+                .collect(),
+        })
+    }
+
     /// Samples an action for each raw observation, with its log-probability and value.
     pub fn act(&self, rng: &mut ChaCha8Rng, rows: &[Vec<f32>]) -> Fallible<Acted> {
         let n = rows.len();

@@ -10,6 +10,8 @@ pub mod checkpoint;
 pub mod config;
 pub mod env;
 pub mod export;
+pub mod hosted;
+pub mod imitation;
 pub mod learner;
 pub mod net;
 pub mod normalizer;

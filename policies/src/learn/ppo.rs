@@ -122,14 +122,23 @@ impl Trainer {
         let first = envs.first().ok_or("no environments")?;
         let (obs_len, space) = (first.obs_len(), first.action_space());
         let learner = Learner::new(obs_len, depth, space, &config.net, &config.ppo, config.seed)?;
+        Ok(Self::with_learner(config, learner, envs))
+    }
+
+    /// A trainer that goes on from `learner` (a warm start) over `envs`.
+    pub fn with_learner(
+        config: TrainConfig,
+        learner: Learner,
+        envs: Vec<Box<dyn TrainEnv>>,
+    ) -> Self {
         let envs = VecEnv::new(envs, config.seed, config.env.seed_offset);
-        Ok(Self {
+        Self {
             rng: ChaCha8Rng::seed_from_u64(config.seed ^ 0x7070_6f00),
             learner,
             envs,
             progress: Progress::default(),
             config,
-        })
+        }
     }
 
     /// Collects `ceil(train_batch / n)` steps from each of the `n` envs.

@@ -13,12 +13,15 @@ use super::checkpoint;
 use super::config::{Regime, TrainConfig};
 use super::env::{MasterEnv, PipeEnv, TrainEnv};
 use super::export;
+use super::hosted::HostedSkillEnv;
+use super::imitation;
 use super::learner::Learner;
 use super::ppo::{Trainer, UpdateStats};
 use super::simul::{self, SimulTrainer};
 use crate::executor::SkillSet;
 use crate::onnx::card::{DepthSize, ModelCard, Role, Training, SCRIPTED};
 use crate::registry;
+use crate::scripted::ScriptedMaster;
 use crate::skill::Skill;
 use std::collections::BTreeMap;
 
@@ -70,27 +73,52 @@ pub fn frozen_skills(from: &str) -> Result<SkillSet, String> {
     Ok([one(a)?, one(b)?, one(c)?])
 }
 
-/// The environments of a run, one per `num_envs`.
+/// The environments of a run, one per `num_envs`; with a warm start, each has the scripted
+/// expert of its regime (the skill, or the rule-based master).
 pub fn build_envs(config: &TrainConfig) -> Result<Vec<Box<dyn TrainEnv>>, String> {
     let env = env_config(config);
+    let expert = config.warm_start.is_some();
     (0..config.num_envs)
         .map(|_| -> Result<Box<dyn TrainEnv>, String> {
             Ok(match config.regime {
                 Regime::Srl => Box::new(PipeEnv::new(&config.env.scenarios, &env, None)?),
-                Regime::Skill => Box::new(PipeEnv::new(&config.env.scenarios, &env, config.skill)?),
+                Regime::Skill => {
+                    let skill = config.skill.ok_or("regime `skill` needs `skill`")?;
+                    let scenarios = &config.env.scenarios;
+                    if let Some(host) = &config.env.within {
+                        let host = registry::agent(host).map_err(|e| e.to_string())?;
+                        return Ok(Box::new(HostedSkillEnv::new(scenarios, &env, host, skill)?));
+                    }
+                    let pipe = PipeEnv::new(scenarios, &env, Some(skill))?;
+                    if expert {
+                        Box::new(pipe.with_expert(scripted_skill(skill)?))
+                    } else {
+                        Box::new(pipe)
+                    }
+                }
                 Regime::HrlSimul => return Err("HRL SIMUL builds its own environments".into()),
                 Regime::Master => {
                     let from = config.skills_from.as_deref().unwrap_or("scripted");
-                    Box::new(MasterEnv::new(
-                        &config.env.scenarios,
-                        &env,
-                        frozen_skills(from)?,
-                    )?)
+                    let master = MasterEnv::new(&config.env.scenarios, &env, frozen_skills(from)?)?;
+                    if expert {
+                        Box::new(master.with_expert(Box::new(ScriptedMaster::default())))
+                    } else {
+                        Box::new(master)
+                    }
                 }
             })
         })
         .collect()
 }
+
+/// The scripted expert of one skill.
+fn scripted_skill(skill: Skill) -> Result<Box<dyn crate::Policy>, String> {
+    let set = registry::skills(SCRIPTED).map_err(|e| e.to_string())?;
+    Ok(set.into_iter().nth(skill.index()).expect("three skills"))
+}
+
+/// File in a run directory with the warm start's per-round report.
+pub const WARM_START_FILE: &str = "warm_start.json";
 
 /// A run that can be updated, checkpointed and exported: the single-agent [`Trainer`] or
 /// HRL SIMUL's [`SimulTrainer`].
@@ -142,7 +170,16 @@ impl Run for Trainer {
             Regime::Skill => (Role::Skill, None),
             _ => (Role::Master, c.skills_from.as_deref().map(skill_sources)),
         };
-        let notes = format!("{} updates on {} envs", self.progress.updates, c.num_envs);
+        let mut notes = format!(
+            "{} PPO updates on {} envs",
+            self.progress.updates, c.num_envs
+        );
+        if let Some(w) = &c.warm_start {
+            notes = format!(
+                "warm-started by behaviour cloning of the `{}` expert (DAgger: {} labelled steps in {} rounds, see {WARM_START_FILE} in the run directory), then {notes}",
+                w.expert, w.steps, w.rounds
+            );
+        }
         let card = card(
             c,
             &c.name,
@@ -222,7 +259,27 @@ pub fn trainer(config: &TrainConfig, run_dir: &Path) -> Result<(Box<dyn Run>, f6
         };
         return Ok((Box::new(t), wall));
     }
-    let mut t = Trainer::new(config.clone(), build_envs(config)?, depth)?;
+    let mut envs = build_envs(config)?;
+    let mut t = match (&config.warm_start, resume) {
+        (Some(w), false) => {
+            let started = Instant::now();
+            let first = envs.first().ok_or("no environments")?;
+            let (obs_len, space) = (first.obs_len(), first.action_space());
+            let c = config;
+            let mut learner = Learner::new(obs_len, depth, space, &c.net, &c.ppo, c.seed)?;
+            let reports =
+                imitation::warm_start(&mut learner, &mut envs, w, c.seed, c.env.seed_offset)?;
+            std::fs::create_dir_all(run_dir)
+                .map_err(|e| format!("cannot create {}: {e}", run_dir.display()))?;
+            let path = run_dir.join(WARM_START_FILE);
+            let text = serde_json::to_string_pretty(&reports).map_err(|e| e.to_string())?;
+            std::fs::write(&path, text)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+            let t = Trainer::with_learner(c.clone(), learner, envs);
+            return Ok((Box::new(t), started.elapsed().as_secs_f64()));
+        }
+        _ => Trainer::new(config.clone(), envs, depth)?,
+    };
     let wall = if resume {
         checkpoint::load(&mut t, run_dir)?
     } else {

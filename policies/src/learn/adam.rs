@@ -65,13 +65,15 @@ impl Adam {
             let Some(g) = grads.get(var.as_tensor()) else {
                 continue;
             };
-            let g = (g * scale)?;
+            // Detached: a gradient carries the graph of its backward pass, and the moments
+            // would otherwise chain every step's graph to the next (memory grows per step).
+            let g = (g.detach() * scale)?;
             let m = ((&self.m[k] * BETA1)? + (&g * (1.0 - BETA1))?)?;
             let v = ((&self.v[k] * BETA2)? + (g.sqr()? * (1.0 - BETA2))?)?;
             let update = ((&m / c1)? / ((&v / c2)?.sqrt()? + EPS)?)?;
             var.set(&(var.as_tensor() - (update * self.lr)?)?)?;
-            self.m[k] = m;
-            self.v[k] = v;
+            self.m[k] = m.detach();
+            self.v[k] = v.detach();
         }
         Ok(norm)
     }

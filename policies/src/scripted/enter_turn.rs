@@ -17,7 +17,8 @@
 
 use super::sensing::{sense, Sensed};
 use super::{
-    open_speed, world, Joints, ALIGNED_BELOW, ALIGN_ABOVE, CLAMP_SPEED, PHASE_TIMEOUT, STRAIGHT,
+    open_speed, world, Joints, TurnState, ALIGNED_BELOW, ALIGN_ABOVE, CLAMP_SPEED, PHASE_TIMEOUT,
+    STRAIGHT,
 };
 use crate::policy::{Command, Context, Policy, PolicyError};
 use crate::skill::Skill;
@@ -38,41 +39,11 @@ enum Phase {
 #[derive(Clone, Debug, Default)]
 pub struct EnterTurn {
     state: Option<State>,
-}
-
-#[derive(Clone, Copy, Debug)]
-struct State {
-    bend: usize,
-    last_step: u32,
-    phase: Phase,
-    steps: u32,
-    hold_j3: Real,
+    /// J3 that puts the front V's apex to the bend's outside (set when rotating begins).
     target_j3: Real,
 }
 
-impl EnterTurn {
-    fn state_for(&mut self, ctx: &Context, s: &Sensed) -> State {
-        let bend = super::turn_bend(s);
-        match self.state {
-            Some(st) if st.bend == bend && super::continues(ctx, st.last_step) => st,
-            _ => {
-                let misaligned = s.front_roll_error.is_some_and(|e| e.abs() > ALIGN_ABOVE);
-                State {
-                    bend,
-                    last_step: 0,
-                    phase: if misaligned {
-                        Phase::OpenFront
-                    } else {
-                        Phase::ClampFront
-                    },
-                    steps: 0,
-                    hold_j3: s.joints[2],
-                    target_j3: s.joints[2],
-                }
-            }
-        }
-    }
-}
+type State = TurnState<Phase>;
 
 /// Whether the bend being turned into is a climbing one, for which Enter Turn only lines the
 /// front V up and clamps it (Clamp Drive takes the bend).
@@ -80,14 +51,14 @@ fn climbing(st: &State, s: &Sensed) -> bool {
     s.bends.get(st.bend).is_some_and(|b| b.climbing)
 }
 
-fn next_phase(st: &State, s: &Sensed) -> Option<Phase> {
+fn next_phase(st: &State, target_j3: Real, s: &Sensed) -> Option<Phase> {
     let q = &s.joints;
     let timed_out = st.steps >= PHASE_TIMEOUT;
     match st.phase {
         Phase::OpenFront if (q[0].abs() < STRAIGHT && q[1].abs() < STRAIGHT) || timed_out => {
             Some(Phase::Rotate)
         }
-        Phase::Rotate if (q[2] - st.target_j3).abs() < ALIGNED_BELOW || timed_out => {
+        Phase::Rotate if (q[2] - target_j3).abs() < ALIGNED_BELOW || timed_out => {
             Some(Phase::ClampFront)
         }
         Phase::ClampFront if (s.clamped[0] && st.steps >= 6) || timed_out => Some(Phase::OpenRear),
@@ -110,17 +81,21 @@ impl Policy for EnterTurn {
     fn act(&mut self, ctx: &Context) -> Result<Command, PolicyError> {
         let w = world(ctx)?;
         let s = sense(w);
-        let mut st = self.state_for(ctx, &s);
-        st.last_step = ctx.env.info().steps;
-        if let Some(p) = next_phase(&st, &s) {
-            st.phase = p;
-            st.steps = 0;
-            st.hold_j3 = s.joints[2];
-            if p == Phase::Rotate {
-                st.target_j3 = s.joints[2] - s.front_roll_error.unwrap_or(0.0);
+        let misaligned = s.front_roll_error.is_some_and(|e| e.abs() > ALIGN_ABOVE);
+        let (mut st, fresh) = State::resume(self.state, ctx, &s, || {
+            if misaligned {
+                Phase::OpenFront
+            } else {
+                Phase::ClampFront
             }
+        });
+        if fresh {
+            self.target_j3 = s.joints[2];
         }
-        st.steps += 1;
+        let next = next_phase(&st, self.target_j3, &s);
+        if st.advance(ctx, &s, next) && st.phase == Phase::Rotate {
+            self.target_j3 = s.joints[2] - s.front_roll_error.unwrap_or(0.0);
+        }
         let j = Joints::new(w);
         let (outer_hold, inner_hold) = j.hold();
         let q = &s.joints;
@@ -134,7 +109,7 @@ impl Policy for EnterTurn {
             a[7] = j.bend(inner_hold);
         }
         a[8] = match st.phase {
-            Phase::Rotate => j.rotation(st.target_j3),
+            Phase::Rotate => j.rotation(self.target_j3),
             Phase::AlignRear | Phase::Drive | Phase::ClampRear => j.rotation(0.0),
             _ => j.rotation(st.hold_j3),
         };

@@ -14,12 +14,11 @@
 
 use super::sensing::{sense, Sensed};
 use super::{
-    clamp_speed, open_speed, world, Joints, ALIGNED_BELOW, ALIGN_ABOVE, CLAMP_SPEED, EXIT_J4,
-    PHASE_TIMEOUT, STRAIGHT,
+    clamp_speed, open_speed, world, Joints, TurnState, ALIGNED_BELOW, ALIGN_ABOVE, CLAMP_SPEED,
+    EXIT_J4, PHASE_TIMEOUT, STRAIGHT,
 };
 use crate::policy::{Command, Context, Policy, PolicyError};
 use crate::skill::Skill;
-use rapier3d::math::Real;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Phase {
@@ -36,35 +35,7 @@ pub struct ExitTurn {
     state: Option<State>,
 }
 
-#[derive(Clone, Copy, Debug)]
-struct State {
-    bend: usize,
-    last_step: u32,
-    phase: Phase,
-    steps: u32,
-    /// J3 when the skill started, held while the rear opens.
-    hold_j3: Real,
-}
-
-impl ExitTurn {
-    fn state_for(&mut self, ctx: &Context, s: &Sensed) -> State {
-        let bend = super::turn_bend(s);
-        match self.state {
-            Some(st) if st.bend == bend && super::continues(ctx, st.last_step) => st,
-            _ => State {
-                bend,
-                last_step: 0,
-                phase: if s.joints[2].abs() > ALIGN_ABOVE {
-                    Phase::OpenRear
-                } else {
-                    Phase::ClampRear
-                },
-                steps: 0,
-                hold_j3: s.joints[2],
-            },
-        }
-    }
-}
+type State = TurnState<Phase>;
 
 fn next_phase(st: &State, s: &Sensed) -> Option<Phase> {
     let q = &s.joints;
@@ -97,13 +68,16 @@ impl Policy for ExitTurn {
     fn act(&mut self, ctx: &Context) -> Result<Command, PolicyError> {
         let w = world(ctx)?;
         let s = sense(w);
-        let mut st = self.state_for(ctx, &s);
-        st.last_step = ctx.env.info().steps;
-        if let Some(p) = next_phase(&st, &s) {
-            st.phase = p;
-            st.steps = 0;
-        }
-        st.steps += 1;
+        let (mut st, _) = State::resume(self.state, ctx, &s, || {
+            if s.joints[2].abs() > ALIGN_ABOVE {
+                Phase::OpenRear
+            } else {
+                Phase::ClampRear
+            }
+        });
+        // Only the first phase holds J3, so the hold taken at each phase change is the start's.
+        let next = next_phase(&st, &s);
+        st.advance(ctx, &s, next);
         let j = Joints::new(w);
         let (outer_hold, inner_hold) = j.hold();
         let q = &s.joints;

@@ -187,6 +187,61 @@ fn continues(ctx: &Context, last_step: u32) -> bool {
     ctx.env.info().steps == last_step.wrapping_add(1)
 }
 
+/// A turn skill's progress through its phases `P` for one bend, kept between its steps.
+#[derive(Clone, Copy, Debug)]
+struct TurnState<P> {
+    /// Index of the bend being turned.
+    bend: usize,
+    /// The env step the skill last acted on.
+    last_step: u32,
+    /// The current phase.
+    phase: P,
+    /// Steps spent in the current phase.
+    steps: u32,
+    /// J3 when the current phase began, held while a half opens.
+    hold_j3: Real,
+}
+
+impl<P: Copy> TurnState<P> {
+    /// The state this step goes on from: `kept`, if it is for the same bend and the skill
+    /// acted on the step before; otherwise a fresh one in phase `first` (then `true`).
+    fn resume(
+        kept: Option<Self>,
+        ctx: &Context,
+        s: &Sensed,
+        first: impl FnOnce() -> P,
+    ) -> (Self, bool) {
+        let bend = turn_bend(s);
+        match kept {
+            Some(st) if st.bend == bend && continues(ctx, st.last_step) => (st, false),
+            _ => (
+                Self {
+                    bend,
+                    last_step: 0,
+                    phase: first(),
+                    steps: 0,
+                    hold_j3: s.joints[2],
+                },
+                true,
+            ),
+        }
+    }
+
+    /// Records this step and moves to phase `next`, if any (its step count restarts and J3 is
+    /// held where it is); returns whether the phase changed.
+    fn advance(&mut self, ctx: &Context, s: &Sensed, next: Option<P>) -> bool {
+        self.last_step = ctx.env.info().steps;
+        let changed = next.is_some();
+        if let Some(p) = next {
+            self.phase = p;
+            self.steps = 0;
+            self.hold_j3 = s.joints[2];
+        }
+        self.steps += 1;
+        changed
+    }
+}
+
 /// A scripted skill's end condition: the rules (with hysteresis) call for another skill.
 fn rule_moves_on(ctx: &Context, skill: Skill) -> bool {
     ctx.env

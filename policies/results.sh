@@ -5,7 +5,7 @@
 #
 #   bash policies/results.sh                # uses `cargo run --release`
 #   PIRATE_BIN=/path/to/pirate bash policies/results.sh
-#   SKIP_TABLE=1 bash policies/results.sh   # curves and plots only (the table takes ~25 min)
+#   SKIP_TABLE=1 bash policies/results.sh   # curves and plots only (the tables take ~50 min)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${PIRATE_BIN:-"cargo run --release --"}
@@ -32,3 +32,6 @@ $BIN train plot --column mean_distance_m --title "dynamic-5-junction: distance f
 [ -n "${SKIP_TABLE:-}" ] && exit 0
 $BIN table --agents scripted,naive-drive,srl-kinematic,srl-visual,hrl-simul,hrl-visual \
     --out "$out/table.md"
+# The additional, warm-started agent (behaviour cloning of the scripted experts, then PPO),
+# in a table of its own so that it is never mistaken for one of the paper's rows.
+$BIN table --agents scripted,hrl-visual-bc,hrl-visual-bc2 --out "$out/table-bc.md"

@@ -35,6 +35,11 @@ train hrl-visual-bc-clamp-drive 1
 train hrl-visual-bc-enter-turn 1
 train hrl-visual-bc-exit-turn 1
 train hrl-visual-bc 1
+# The second DAgger pass: each skill cloned again among the first pass's clones.
+train hrl-visual-bc2-clamp-drive 1
+train hrl-visual-bc2-enter-turn 1
+train hrl-visual-bc2-exit-turn 1
+train hrl-visual-bc2 1
 
 # The state-set study (paper Fig. 5): curves only, two seeds each.
 for seed in 1 2; do

@@ -241,7 +241,8 @@ skill = "enter-turn"
 scenarios = ["static-3-junction"]
 state_set = "kinematic"
 max_steps = 3000
-within = "scripted""#,
+within = "scripted"
+within_skills_from = "scripted""#,
     );
     assert!(rounds[1]["nll"].as_f64().unwrap().is_finite());
     assert!(card.contains("behaviour cloning"), "{card}");

@@ -157,6 +157,10 @@ pub struct EnvSection {
     /// acts for the whole episode (its specialised environment).
     #[serde(default)]
     pub within: Option<String>,
+    /// With `within`: the host's other skills are the skill cards `PREFIX-clamp-drive`, … of
+    /// the models directory instead of its own (a second DAgger pass, among earlier clones).
+    #[serde(default)]
+    pub within_skills_from: Option<String>,
 }
 
 fn one() -> f32 {
@@ -339,6 +343,9 @@ impl TrainConfig {
                 return Err(why.to_string());
             }
         }
+        if self.env.within_skills_from.is_some() && self.env.within.is_none() {
+            return Err("`env.within_skills_from` needs `env.within`".into());
+        }
         if self.env.within.is_some() && self.regime != Regime::Skill {
             return Err("`env.within` is only for regime `skill`".into());
         }
@@ -404,5 +411,9 @@ state_set = "kinematic"
         assert!(TrainConfig::from_toml(&warm)
             .unwrap_err()
             .contains("regimes `skill` and `master`"));
+        let within = MINIMAL.replace("[env]", "[env]\nwithin_skills_from = \"x\"");
+        assert!(TrainConfig::from_toml(&within)
+            .unwrap_err()
+            .contains("needs `env.within`"));
     }
 }

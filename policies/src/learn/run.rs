@@ -86,7 +86,8 @@ pub fn build_envs(config: &TrainConfig) -> Result<Vec<Box<dyn TrainEnv>>, String
                     let skill = config.skill.ok_or("regime `skill` needs `skill`")?;
                     let scenarios = &config.env.scenarios;
                     if let Some(host) = &config.env.within {
-                        let host = registry::agent(host).map_err(|e| e.to_string())?;
+                        let host =
+                            host_agent(host, config.env.within_skills_from.as_deref(), skill)?;
                         return Ok(Box::new(HostedSkillEnv::new(scenarios, &env, host, skill)?));
                     }
                     let pipe = PipeEnv::new(scenarios, &env, Some(skill))?;
@@ -109,6 +110,30 @@ pub fn build_envs(config: &TrainConfig) -> Result<Vec<Box<dyn TrainEnv>>, String
             })
         })
         .collect()
+}
+
+/// The agent hosting a trained `skill`: the hierarchical agent `name`, or, with
+/// `skills_from`, its master over those skill cards, with its own `skill` (the labeller) in
+/// the trained skill's slot.
+fn host_agent(
+    name: &str,
+    skills_from: Option<&str>,
+    skill: Skill,
+) -> Result<Box<dyn crate::Policy>, String> {
+    let Some(from) = skills_from else {
+        return registry::agent(name).map_err(|e| e.to_string());
+    };
+    if name != SCRIPTED {
+        return Err(format!(
+            "a host with other skills must be `{SCRIPTED}`, not `{name}`"
+        ));
+    }
+    let mut skills = frozen_skills(from)?;
+    skills[skill.index()] = scripted_skill(skill)?;
+    Ok(Box::new(crate::Hierarchical::new(
+        Box::new(ScriptedMaster::default()),
+        skills,
+    )))
 }
 
 /// The scripted expert of one skill.

@@ -34,4 +34,4 @@ $BIN table --agents scripted,naive-drive,srl-kinematic,srl-visual,hrl-simul,hrl-
     --out "$out/table.md"
 # The additional, warm-started agent (behaviour cloning of the scripted experts, then PPO),
 # in a table of its own so that it is never mistaken for one of the paper's rows.
-$BIN table --agents scripted,hrl-visual-bc,hrl-visual-bc2 --out "$out/table-bc.md"
+$BIN table --agents hrl-visual-bc,hrl-visual-bc2 --out "$out/table-bc.md"

@@ -108,3 +108,28 @@ impl Adam {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use candle_core::Device;
+
+    #[test]
+    fn steps_keep_no_graph_and_descend() {
+        let var = Var::from_vec(vec![1.0f32, -2.0], 2, &Device::Cpu).unwrap();
+        let vars = BTreeMap::from([("w".to_string(), var.clone())]);
+        let mut adam = Adam::new(&vars, 0.1).unwrap();
+        for _ in 0..20 {
+            // The gradient of w² is 2w, which depends on the variable: it carries a graph.
+            let loss = var.as_tensor().sqr().unwrap().sum_all().unwrap();
+            let grads = loss.backward().unwrap();
+            adam.step(&grads, 100.0).unwrap();
+        }
+        assert!(
+            adam.m.iter().chain(&adam.v).all(|t| !t.track_op()),
+            "a moment keeps the backward graph alive"
+        );
+        let w: Vec<f32> = var.as_tensor().to_vec1().unwrap();
+        assert!(w.iter().all(|x| x.abs() < 1.0), "{w:?}");
+    }
+}

@@ -87,13 +87,15 @@ async function startSession(page, { scenario, controller, speed, mode = "free", 
   await page.selectOption("#speed", String(speed));
   if (operator) await page.fill("#operator", operator);
   await page.click("#start");
-  await waitUntil(page, "the session's first frame", () => document.getElementById("steps").textContent !== "—");
+  await waitUntil(page, "the session's first frame", () =>
+    document.getElementById("session-id").textContent !== "" && document.getElementById("steps").textContent !== "—");
   return page.evaluate(() => document.getElementById("session-id").textContent);
 }
 
 async function endSession(page) {
   await page.click("#end");
-  await waitUntil(page, "the session to end", () => document.getElementById("conn").textContent === "no session");
+  await waitUntil(page, "the session to end and its panels to clear", () =>
+    document.getElementById("conn").textContent === "no session" && document.getElementById("steps").textContent === "—");
 }
 
 const browser = await chromium.launch({

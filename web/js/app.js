@@ -177,6 +177,7 @@ function detach() {
   state.info = null;
   state.role = null;
   state.frame = null;
+  panels.reset();
   document.body.classList.remove("study");
   $("trial-result").classList.add("hidden");
   history.replaceState(null, "", location.pathname + location.search);

@@ -80,6 +80,7 @@ impl Pipes {
         &mut self.envs[self.current]
     }
 
+    /// One env per scenario under `config`; fails naming a scenario that cannot be built.
     pub(super) fn new(scenarios: &[String], config: &EnvConfig) -> Result<Self, String> {
         let envs = scenarios
             .iter()
@@ -94,16 +95,19 @@ impl Pipes {
         Ok(Self { envs, current: 0 })
     }
 
+    /// The environment of the running episode.
     pub(super) fn env(&self) -> &Env {
         &self.envs[self.current]
     }
 
+    /// Starts an episode on the env `seed` picks; returns its first observation.
     pub(super) fn reset(&mut self, seed: u64) -> Vec<f32> {
         self.current = (seed % self.envs.len() as u64) as usize;
         self.envs[self.current].reset(seed).0
     }
 }
 
+/// Distance from the entry and whether the goal was reached.
 pub(super) fn outcome(info: &Info) -> (f32, bool) {
     (info.progress_m, info.end == Some(EndReason::Success))
 }
@@ -225,7 +229,7 @@ impl TrainEnv for PipeEnv {
     }
 
     fn step(&mut self, values: &[f32]) -> EnvStep {
-        let env = &mut self.pipes.envs[self.pipes.current];
+        let env = self.pipes.env_mut();
         let step = step_as(env, self.skill, &to_action(values));
         if self.expert.is_some() {
             self.obs.clone_from(&step.obs);
@@ -296,7 +300,7 @@ impl TrainEnv for MasterEnv {
 
     fn step(&mut self, values: &[f32]) -> EnvStep {
         let skill = chosen_skill(values);
-        let env = &mut self.pipes.envs[self.pipes.current];
+        let env = self.pipes.env_mut();
         let policy = &mut self.skills[skill.index()];
         policy.activate(&Context {
             obs: &self.obs,
@@ -365,7 +369,7 @@ impl TrainEnv for SimulEnv {
 
     fn step(&mut self, values: &[f32]) -> EnvStep {
         let skill = chosen_skill(values);
-        let env = &mut self.pipes.envs[self.pipes.current];
+        let env = self.pipes.env_mut();
         step_as(
             env,
             Some(skill),

@@ -118,11 +118,20 @@ impl Trainer {
         envs: Vec<Box<dyn TrainEnv>>,
         depth: Option<(usize, usize)>,
     ) -> Fallible<Self> {
+        let learner = Self::learner_for(&config, &envs, depth)?;
+        Ok(Self::with_learner(config, learner, envs))
+    }
+
+    /// A fresh learner for `config` over `envs` (their observation length and action space).
+    pub fn learner_for(
+        config: &TrainConfig,
+        envs: &[Box<dyn TrainEnv>],
+        depth: Option<(usize, usize)>,
+    ) -> Fallible<Learner> {
         config.validate()?;
         let first = envs.first().ok_or("no environments")?;
         let (obs_len, space) = (first.obs_len(), first.action_space());
-        let learner = Learner::new(obs_len, depth, space, &config.net, &config.ppo, config.seed)?;
-        Ok(Self::with_learner(config, learner, envs))
+        Learner::new(obs_len, depth, space, &config.net, &config.ppo, config.seed)
     }
 
     /// A trainer that goes on from `learner` (a warm start) over `envs`.

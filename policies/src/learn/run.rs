@@ -10,7 +10,7 @@ use std::time::Instant;
 use pirate_sim::env::{EnvConfig, RewardWeights, StateSet};
 
 use super::checkpoint;
-use super::config::{Regime, TrainConfig};
+use super::config::{Regime, TrainConfig, WarmStartConfig};
 use super::env::{MasterEnv, PipeEnv, TrainEnv};
 use super::export;
 use super::hosted::HostedSkillEnv;
@@ -284,33 +284,45 @@ pub fn trainer(config: &TrainConfig, run_dir: &Path) -> Result<(Box<dyn Run>, f6
         };
         return Ok((Box::new(t), wall));
     }
-    let mut envs = build_envs(config)?;
-    let mut t = match (&config.warm_start, resume) {
-        (Some(w), false) => {
-            let started = Instant::now();
-            let first = envs.first().ok_or("no environments")?;
-            let (obs_len, space) = (first.obs_len(), first.action_space());
-            let c = config;
-            let mut learner = Learner::new(obs_len, depth, space, &c.net, &c.ppo, c.seed)?;
-            let reports =
-                imitation::warm_start(&mut learner, &mut envs, w, c.seed, c.env.seed_offset)?;
-            std::fs::create_dir_all(run_dir)
-                .map_err(|e| format!("cannot create {}: {e}", run_dir.display()))?;
-            let path = run_dir.join(WARM_START_FILE);
-            let text = serde_json::to_string_pretty(&reports).map_err(|e| e.to_string())?;
-            std::fs::write(&path, text)
-                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-            let t = Trainer::with_learner(c.clone(), learner, envs);
-            return Ok((Box::new(t), started.elapsed().as_secs_f64()));
-        }
-        _ => Trainer::new(config.clone(), envs, depth)?,
-    };
+    let envs = build_envs(config)?;
+    if let (Some(w), false) = (&config.warm_start, resume) {
+        let (t, wall) = warm_started(config, w, run_dir, envs, depth)?;
+        return Ok((Box::new(t), wall));
+    }
+    let mut t = Trainer::new(config.clone(), envs, depth)?;
     let wall = if resume {
         checkpoint::load(&mut t, run_dir)?
     } else {
         0.0
     };
     Ok((Box::new(t), wall))
+}
+
+/// A fresh trainer whose learner is first warm-started by behaviour cloning over `envs`; the
+/// per-round report goes to `run_dir`. Also returns the warm start's wall time.
+fn warm_started(
+    config: &TrainConfig,
+    w: &WarmStartConfig,
+    run_dir: &Path,
+    mut envs: Vec<Box<dyn TrainEnv>>,
+    depth: Option<(usize, usize)>,
+) -> Result<(Trainer, f64), String> {
+    let started = Instant::now();
+    let mut learner = Trainer::learner_for(config, &envs, depth)?;
+    let reports = imitation::warm_start(
+        &mut learner,
+        &mut envs,
+        w,
+        config.seed,
+        config.env.seed_offset,
+    )?;
+    std::fs::create_dir_all(run_dir)
+        .map_err(|e| format!("cannot create {}: {e}", run_dir.display()))?;
+    let path = run_dir.join(WARM_START_FILE);
+    let text = serde_json::to_string_pretty(&reports).map_err(|e| e.to_string())?;
+    std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    let t = Trainer::with_learner(config.clone(), learner, envs);
+    Ok((t, started.elapsed().as_secs_f64()))
 }
 
 fn csv_value(v: f32) -> String {

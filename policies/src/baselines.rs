@@ -95,10 +95,10 @@ mod tests {
     fn naive_drive_clamps_and_drives_in_table_i_modes() {
         let cmds = actions(&mut NaiveDrive, 0, 3);
         for c in cmds {
-            assert_eq!(c.modes, DEFAULT_MODES);
-            assert!(c.action[..6].iter().all(|w| *w == 1.0));
-            assert!([6, 7, 9, 10].iter().all(|&j| c.action[j] > 0.0));
-            assert_eq!((c.action[8], c.action[11]), (0.0, 0.0));
+            assert_eq!(c.actuation.modes, DEFAULT_MODES);
+            assert!(c.actuation.action[..6].iter().all(|w| *w == 1.0));
+            assert!([6, 7, 9, 10].iter().all(|&j| c.actuation.action[j] > 0.0));
+            assert_eq!((c.actuation.action[8], c.actuation.action[11]), (0.0, 0.0));
             assert_eq!(c.skill, None);
         }
     }
@@ -111,11 +111,11 @@ mod tests {
         let c = actions(&mut p, 6, 200);
         assert_eq!(a, b);
         assert_ne!(a, c);
-        let values: Vec<f32> = a.iter().flat_map(|c| c.action).collect();
+        let values: Vec<f32> = a.iter().flat_map(|c| c.actuation.action).collect();
         assert!(values.iter().all(|v| (-1.0..=1.0).contains(v)));
         let mean = values.iter().sum::<f32>() / values.len() as f32;
         assert!(mean.abs() < 0.05, "mean {mean}");
         assert!(values.iter().any(|v| *v > 0.9) && values.iter().any(|v| *v < -0.9));
-        assert!(a.iter().all(|c| c.modes == DEFAULT_MODES));
+        assert!(a.iter().all(|c| c.actuation.modes == DEFAULT_MODES));
     }
 }

@@ -28,8 +28,20 @@ pub struct EpisodeResult {
     pub steps: u32,
     /// Simulated time (s).
     pub sim_s: f32,
-    /// Why the episode ended: `success`, `step_limit`, `diverged: …` or `policy error: …`.
-    pub reason: String,
+    /// Why the episode ended.
+    pub reason: EndReason,
+    /// What went wrong, when the simulation diverged or the policy failed.
+    pub detail: Option<String>,
+}
+
+impl EpisodeResult {
+    /// The reason with its detail, for people: `step_limit`, `diverged (body outside…)`.
+    pub fn reason_text(&self) -> String {
+        match &self.detail {
+            Some(d) => format!("{} ({d})", self.reason),
+            None => self.reason.to_string(),
+        }
+    }
 }
 
 /// The outcome of an evaluation: every episode, ordered by seed, and the aggregates.
@@ -87,18 +99,9 @@ pub enum EvalError {
     NoEpisodes,
 }
 
-/// The `reason` text of an episode that ended with `end`.
-fn reason_text(end: &EndReason) -> String {
-    match end {
-        EndReason::Success => "success".to_string(),
-        EndReason::StepLimit => "step_limit".to_string(),
-        EndReason::Diverged(why) => format!("diverged: {why}"),
-    }
-}
-
 /// Runs one episode of `scenario` with `policy` from `seed`, under `config`.
 ///
-/// Loop: `act` → `set_control_modes` → `step` until the episode terminates or is truncated;
+/// Loop: `act` → `step` with the command's actuation until the episode terminates or is truncated;
 /// a policy error ends the episode with reason `policy error: …`.
 pub fn run_episode(
     scenario: &Scenario,
@@ -106,14 +109,14 @@ pub fn run_episode(
     policy: &mut dyn Policy,
     seed: u64,
 ) -> Result<EpisodeResult, EvalError> {
-    let mut env = Env::new(scenario.clone(), config.clone()).map_err(|message| EvalError::Env {
+    let mut env = Env::new(scenario.clone(), config.clone()).map_err(|e| EvalError::Env {
         scenario: scenario.name.clone(),
-        message,
+        message: e.to_string(),
     })?;
-    let (mut obs, info) = env.reset(seed);
+    let (mut obs, mut info) = env.reset(seed);
     policy.reset(seed);
-    let mut reason = info.end.as_ref().map(reason_text);
-    while reason.is_none() {
+    let mut policy_error = None;
+    while info.end.is_none() {
         let ctx = Context {
             obs: &obs,
             env: &env,
@@ -121,30 +124,28 @@ pub fn run_episode(
         let cmd = match policy.act(&ctx) {
             Ok(cmd) => cmd,
             Err(e) => {
-                reason = Some(format!("policy error: {e}"));
+                policy_error = Some(e.to_string());
                 break;
             }
         };
-        env.set_control_modes(&cmd.modes);
-        let step = env.step(&cmd.action);
+        let step = env
+            .step(&cmd.actuation)
+            .expect("the environment was reset above");
         obs = step.obs;
-        if step.terminated || step.truncated {
-            reason = Some(
-                step.info
-                    .end
-                    .as_ref()
-                    .map_or_else(|| "ended without a reason".to_string(), reason_text),
-            );
-        }
+        info = step.info;
     }
-    let info = env.info();
+    let (reason, detail) = match policy_error {
+        Some(why) => (EndReason::PolicyError, Some(why)),
+        None => (info.end.unwrap_or(EndReason::StepLimit), info.end_detail),
+    };
     Ok(EpisodeResult {
         seed,
         distance_m: info.progress_m,
-        success: info.end == Some(EndReason::Success),
+        success: reason == EndReason::Success,
         steps: info.steps,
         sim_s: info.sim_time_s,
-        reason: reason.unwrap_or_default(),
+        reason,
+        detail,
     })
 }
 
@@ -191,15 +192,16 @@ where
     if episodes == 0 {
         return Err(EvalError::NoEpisodes);
     }
-    let info = registry::info(agent_name)?;
-    registry::agent(agent_name)?;
+    let registry = registry::Registry::bundled();
+    let info = registry.info(agent_name)?;
+    registry.agent(agent_name)?;
     let config = info.env_config(EnvConfig {
         noise,
         ..EnvConfig::default()
     });
     let results = par_map(episodes as usize, threads, |i| -> Result<_, EvalError> {
         let seed = first_seed.wrapping_add(i as u64);
-        let mut policy = registry::agent(agent_name)?;
+        let mut policy = registry.agent(agent_name)?;
         let result = run_episode(scenario, &config, policy.as_mut(), seed)?;
         on_episode_done(&result);
         Ok(result)
@@ -277,7 +279,7 @@ max_steps = 40
         assert!(one
             .episodes
             .iter()
-            .all(|e| e.reason == "step_limit" && e.steps == 40 && !e.success));
+            .all(|e| e.reason == EndReason::StepLimit && e.steps == 40 && !e.success));
         assert!((one.episodes[0].sim_s - 2.0).abs() < 1e-3);
         assert_ne!(one.episodes[0].distance_m, one.episodes[1].distance_m);
         assert_eq!(one.success_rate, 0.0);
@@ -315,7 +317,9 @@ max_steps = 40
     #[test]
     fn a_policy_error_ends_the_episode_with_its_message() {
         let r = run_episode(&short_straight(), &EnvConfig::default(), &mut Failing, 0).unwrap();
-        assert_eq!(r.reason, "policy error: out of ideas");
+        assert_eq!(r.reason, EndReason::PolicyError);
+        assert_eq!(r.detail.as_deref(), Some("out of ideas"));
+        assert_eq!(r.reason_text(), "policy_error (out of ideas)");
         assert_eq!(r.steps, 3);
         assert!(!r.success);
     }

@@ -2,7 +2,8 @@
 //! [`OPTION_STEPS`] control steps or until its own end condition, then the master picks again.
 //!
 //! The master sees the observation only at those decision points. The skill's action mask and
-//! control modes (the paper's Table II) are enforced here, whatever the skill outputs. Master
+//! control modes (the paper's Table II) are enforced here through [`Skill::command`], whatever
+//! the skill outputs. Master
 //! and skills are independent boxes, so any master (scripted, learned, a human relayed by the
 //! server) runs over any set of skills.
 
@@ -90,11 +91,7 @@ impl Policy for Hierarchical {
         let (skill, steps) = self.active.expect("a skill is active after a decision");
         let out = self.skills[skill.index()].act(ctx)?;
         self.active = Some((skill, steps + 1));
-        Ok(Command {
-            action: skill.apply_mask(&out.action),
-            modes: skill.modes(),
-            skill: Some(skill),
-        })
+        Ok(Command::of_skill(skill, out.action()))
     }
 }
 
@@ -169,8 +166,7 @@ mod tests {
                     env: &env,
                 })
                 .unwrap();
-            env.set_control_modes(&cmd.modes);
-            obs = env.step(&cmd.action).obs;
+            obs = env.step(&cmd.actuation).unwrap().obs;
             out.push(cmd);
         }
         out
@@ -216,10 +212,13 @@ mod tests {
         };
         let mut h = Hierarchical::with_option_steps(Box::new(master), skills(None), 2);
         let cmds = run(&mut h, 4);
-        assert_eq!(cmds[0].action, Skill::EnterTurn.apply_mask(&[1.0; 12]));
-        assert_eq!(&cmds[0].action[3..6], &[0.0; 3]);
-        assert_eq!(cmds[0].modes, Skill::EnterTurn.modes());
-        assert_eq!(&cmds[2].action[0..3], &[0.0; 3]);
-        assert_eq!(cmds[2].modes, Skill::ExitTurn.modes());
+        assert_eq!(
+            cmds[0].actuation.action,
+            Skill::EnterTurn.apply_mask(&[1.0; 12])
+        );
+        assert_eq!(&cmds[0].actuation.action[3..6], &[0.0; 3]);
+        assert_eq!(cmds[0].actuation.modes, Skill::EnterTurn.modes());
+        assert_eq!(&cmds[2].actuation.action[0..3], &[0.0; 3]);
+        assert_eq!(cmds[2].actuation.modes, Skill::ExitTurn.modes());
     }
 }

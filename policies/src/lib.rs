@@ -9,7 +9,6 @@
 pub mod baselines;
 pub mod eval;
 pub mod executor;
-pub mod learn;
 pub mod onnx;
 pub mod policy;
 pub mod registry;

@@ -1,7 +1,6 @@
 //! The one trait for everything that acts: scripted, learned (ONNX), human, hierarchical.
 
-use pirate_sim::env::{Action, Env};
-use pirate_sim::robot::{ControlMode, DEFAULT_MODES, NUM_ACTUATORS};
+use pirate_sim::env::{Action, Actuation, Env};
 
 use crate::skill::Skill;
 
@@ -17,15 +16,13 @@ pub struct Context<'a> {
     pub env: &'a Env,
 }
 
-/// One control step's decision: the action, the control mode of each actuator, and the skill
-/// that produced it (hierarchical agents only).
+/// One control step's decision: what drives the robot ([`Actuation`]: the action and each
+/// actuator's mode) and the skill that produced it (skills and hierarchical agents only).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Command {
-    /// 12 values in [−1, 1], in action order.
-    pub action: Action,
-    /// Control mode per actuator, in action order.
-    pub modes: [ControlMode; NUM_ACTUATORS],
-    /// The active skill, if the command came from a hierarchical agent.
+    /// The action and control modes the environment is stepped with.
+    pub actuation: Actuation,
+    /// The active skill, if the command came from a skill.
     pub skill: Option<Skill>,
 }
 
@@ -33,10 +30,22 @@ impl Command {
     /// A command in the paper's Table I modes (flat policies).
     pub fn flat(action: Action) -> Self {
         Self {
-            action,
-            modes: DEFAULT_MODES,
+            actuation: Actuation::flat(action),
             skill: None,
         }
+    }
+
+    /// `skill`'s command for `action`: its Table II mask and modes applied.
+    pub fn of_skill(skill: Skill, action: &Action) -> Self {
+        Self {
+            actuation: skill.command(action),
+            skill: Some(skill),
+        }
+    }
+
+    /// The 12 set-points, in action order.
+    pub fn action(&self) -> &Action {
+        &self.actuation.action
     }
 }
 

@@ -1,11 +1,14 @@
 //! The agent registry: turns an agent's name (`naive-drive`, `random`, …) into a fresh,
 //! runnable [`Policy`].
 //!
-//! Every agent comes from one table, [`catalogue`]: the built-ins, then one agent per model
-//! card in the models directory ([`models_dir`]), so a trained model becomes an agent by its
-//! card, without code. A `flat` card is the agent itself; a `master` card runs over the skills
-//! its `skills` map names (skill cards or `scripted`); a `skill` card runs in its slot under
-//! the scripted master with the other two skills scripted.
+//! Every agent comes from one table, a [`Registry`]: the built-ins, then one agent per model
+//! card in a models directory, so a trained model becomes an agent by its card, without code.
+//! A registry scans its directory and loads the cards once, when it is opened; the process's
+//! own, [`Registry::bundled`], is opened on first use over [`models_dir`].
+//!
+//! A `flat` card is the agent itself; a `master` card runs over the skills its `skills` map
+//! names (skill cards or `scripted`); a `skill` card runs in its slot under the scripted master
+//! with the other two skills scripted.
 
 use crate::baselines::{NaiveDrive, RandomPolicy};
 use crate::executor::{Hierarchical, SkillSet};
@@ -15,6 +18,7 @@ use crate::policy::{Policy, PolicyError};
 use crate::skill::Skill;
 use pirate_sim::env::{EnvConfig, StateSet};
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 /// Environment variable naming the directory whose model cards become agents.
 pub const MODELS_DIR_VAR: &str = "PIRATE_MODELS_DIR";
@@ -26,9 +30,12 @@ pub fn models_dir() -> PathBuf {
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("models"))
 }
 
-/// Why no agent could be made.
-#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+/// Why the registry could not be opened or no agent could be made.
+#[derive(Debug, thiserror::Error)]
 pub enum RegistryError {
+    /// The models directory exists but could not be read.
+    #[error("cannot open the agent registry: {0}")]
+    Open(#[source] OnnxError),
     /// No agent has this name.
     #[error("unknown agent `{name}`; known agents: {}", known.join(", "))]
     UnknownAgent {
@@ -85,10 +92,10 @@ impl AgentInfo {
 }
 
 /// Builds a fresh instance of one agent.
-type Constructor = Box<dyn Fn() -> Result<Box<dyn Policy>, PolicyError>>;
+type Constructor = Box<dyn Fn() -> Result<Box<dyn Policy>, PolicyError> + Send + Sync>;
 
 /// Builds a fresh set of a hierarchical agent's skills.
-type SkillsConstructor = Box<dyn Fn() -> Result<SkillSet, PolicyError>>;
+type SkillsConstructor = Box<dyn Fn() -> Result<SkillSet, PolicyError> + Send + Sync>;
 
 /// One row of the catalogue.
 struct Entry {
@@ -101,7 +108,7 @@ impl Entry {
     fn new(
         name: &str,
         description: &str,
-        make: impl Fn() -> Result<Box<dyn Policy>, PolicyError> + 'static,
+        make: impl Fn() -> Result<Box<dyn Policy>, PolicyError> + Send + Sync + 'static,
     ) -> Self {
         Self {
             info: AgentInfo {
@@ -117,7 +124,10 @@ impl Entry {
     }
 
     /// The entry with the skills its master runs, for a human master.
-    fn with_skills(mut self, skills: impl Fn() -> Result<SkillSet, PolicyError> + 'static) -> Self {
+    fn with_skills(
+        mut self,
+        skills: impl Fn() -> Result<SkillSet, PolicyError> + Send + Sync + 'static,
+    ) -> Self {
         self.info.hierarchical = true;
         self.skills = Some(Box::new(skills));
         self
@@ -148,16 +158,16 @@ fn builtins() -> Vec<Entry> {
 }
 
 /// One agent per valid model card in `dir` (none if the directory does not exist). Cards
-/// that fail to parse or lack their model are left out; `pirate` reports them when listing.
-fn model_agents(dir: &Path) -> Vec<Entry> {
-    let Ok(found) = onnx::discover(dir) else {
-        return Vec::new();
-    };
-    found
+/// that fail to parse or lack their model are left out ([`onnx::discover`] names them).
+fn model_agents(dir: &Path) -> Result<Vec<Entry>, OnnxError> {
+    if !dir.exists() {
+        return Ok(Vec::new());
+    }
+    Ok(onnx::discover(dir)?
         .into_iter()
         .filter_map(Result::ok)
         .map(|d| model_entry(d, dir.to_path_buf()))
-        .collect()
+        .collect())
 }
 
 /// The catalogue row for one discovered model.
@@ -232,90 +242,98 @@ fn skill_set(
     Ok([make(a)?, make(b)?, make(c)?])
 }
 
-/// Every agent there is with the models of `dir`, in listing order: the one place new
-/// sources of agents are added.
-fn catalogue(dir: &Path) -> Vec<Entry> {
-    let mut entries = builtins();
-    let builtin_names: Vec<String> = entries.iter().map(|e| e.info.name.clone()).collect();
-    entries.extend(
-        model_agents(dir)
-            .into_iter()
-            .filter(|e| !builtin_names.contains(&e.info.name)),
-    );
-    entries
+/// The agents there are: the built-ins, then one per valid model card of a models directory,
+/// which is scanned and whose cards are loaded once, when the registry is opened.
+pub struct Registry {
+    entries: Vec<Entry>,
 }
 
-/// A fresh instance of the agent called `name`; an unknown name lists the known ones.
-pub fn agent(name: &str) -> Result<Box<dyn Policy>, RegistryError> {
-    agent_in(name, &models_dir())
+impl std::fmt::Debug for Registry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list()
+            .entries(self.entries.iter().map(|e| &e.info.name))
+            .finish()
+    }
 }
 
-/// [`agent`] with the models of `dir`.
-fn agent_in(name: &str, dir: &Path) -> Result<Box<dyn Policy>, RegistryError> {
-    let entries = catalogue(dir);
-    match entries.iter().find(|e| e.info.name == name) {
-        Some(e) => (e.make)().map_err(|source| RegistryError::Build {
+impl Registry {
+    /// The built-in agents and the models of `dir` (only the built-ins if `dir` does not
+    /// exist); a model named like a built-in is left out. This is the one place new sources
+    /// of agents are added.
+    pub fn open(dir: impl AsRef<Path>) -> Result<Self, RegistryError> {
+        let models = model_agents(dir.as_ref()).map_err(RegistryError::Open)?;
+        let mut entries = builtins();
+        let builtin_names: Vec<String> = entries.iter().map(|e| e.info.name.clone()).collect();
+        entries.extend(
+            models
+                .into_iter()
+                .filter(|e| !builtin_names.contains(&e.info.name)),
+        );
+        Ok(Self { entries })
+    }
+
+    /// The process's registry over [`models_dir`], opened on first use. If the directory
+    /// cannot be read, it holds the built-ins only (and says why in the log).
+    pub fn bundled() -> &'static Registry {
+        static BUNDLED: OnceLock<Registry> = OnceLock::new();
+        BUNDLED.get_or_init(|| {
+            Self::open(models_dir()).unwrap_or_else(|e| {
+                tracing::warn!("{e}; only the built-in agents are available");
+                Self {
+                    entries: builtins(),
+                }
+            })
+        })
+    }
+
+    /// The entry called `name`; an unknown name lists the known ones.
+    fn entry(&self, name: &str) -> Result<&Entry, RegistryError> {
+        self.entries
+            .iter()
+            .find(|e| e.info.name == name)
+            .ok_or_else(|| RegistryError::UnknownAgent {
+                name: name.to_string(),
+                known: self.names(),
+            })
+    }
+
+    /// A fresh instance of the agent called `name`; an unknown name lists the known ones.
+    pub fn agent(&self, name: &str) -> Result<Box<dyn Policy>, RegistryError> {
+        (self.entry(name)?.make)().map_err(|source| RegistryError::Build {
             name: name.to_string(),
             source,
-        }),
-        None => Err(RegistryError::UnknownAgent {
-            name: name.to_string(),
-            known: entries.into_iter().map(|e| e.info.name).collect(),
-        }),
+        })
     }
-}
 
-/// Fresh skills of the hierarchical agent called `name`, for a human master to pick from.
-pub fn skills(name: &str) -> Result<SkillSet, RegistryError> {
-    skills_in(name, &models_dir())
-}
-
-/// [`skills`] with the models of `dir`.
-fn skills_in(name: &str, dir: &Path) -> Result<SkillSet, RegistryError> {
-    let entries = catalogue(dir);
-    let Some(e) = entries.iter().find(|e| e.info.name == name) else {
-        return Err(RegistryError::UnknownAgent {
+    /// Fresh skills of the hierarchical agent called `name`, for a human master to pick from.
+    pub fn skills(&self, name: &str) -> Result<SkillSet, RegistryError> {
+        let make =
+            self.entry(name)?
+                .skills
+                .as_ref()
+                .ok_or_else(|| RegistryError::NotHierarchical {
+                    name: name.to_string(),
+                })?;
+        make().map_err(|source| RegistryError::Build {
             name: name.to_string(),
-            known: entries.into_iter().map(|e| e.info.name).collect(),
-        });
-    };
-    let make = e
-        .skills
-        .as_ref()
-        .ok_or_else(|| RegistryError::NotHierarchical {
-            name: name.to_string(),
-        })?;
-    make().map_err(|source| RegistryError::Build {
-        name: name.to_string(),
-        source,
-    })
-}
-
-/// The names of every registered agent, in listing order.
-pub fn names() -> Vec<String> {
-    list().into_iter().map(|a| a.name).collect()
-}
-
-/// What the agent called `name` is and reads; an unknown name lists the known ones.
-pub fn info(name: &str) -> Result<AgentInfo, RegistryError> {
-    let all = list();
-    match all.iter().find(|a| a.name == name) {
-        Some(a) => Ok(a.clone()),
-        None => Err(RegistryError::UnknownAgent {
-            name: name.to_string(),
-            known: all.into_iter().map(|a| a.name).collect(),
-        }),
+            source,
+        })
     }
-}
 
-/// Every registered agent with its description, in listing order.
-pub fn list() -> Vec<AgentInfo> {
-    list_in(&models_dir())
-}
+    /// What the agent called `name` is and reads; an unknown name lists the known ones.
+    pub fn info(&self, name: &str) -> Result<&AgentInfo, RegistryError> {
+        Ok(&self.entry(name)?.info)
+    }
 
-/// [`list`] with the models of `dir`.
-fn list_in(dir: &Path) -> Vec<AgentInfo> {
-    catalogue(dir).into_iter().map(|e| e.info).collect()
+    /// The names of every registered agent, in listing order.
+    pub fn names(&self) -> Vec<String> {
+        self.entries.iter().map(|e| e.info.name.clone()).collect()
+    }
+
+    /// Every registered agent with its description, in listing order.
+    pub fn list(&self) -> Vec<AgentInfo> {
+        self.entries.iter().map(|e| e.info.clone()).collect()
+    }
 }
 
 #[cfg(test)]
@@ -358,7 +376,8 @@ mod tests {
         );
         write_card(dir.path(), &kinematic_card("no-model", Role::Flat, None));
 
-        let listed = list_in(dir.path());
+        let registry = Registry::open(dir.path()).unwrap();
+        let listed = registry.list();
         let names: Vec<&str> = listed.iter().map(|a| a.name.as_str()).collect();
         for n in ["tiny-flat", "tiny-exit", "tiny-master"] {
             assert!(names.contains(&n), "{n} missing from {names:?}");
@@ -374,7 +393,7 @@ mod tests {
         let sc = scenario::find("straight-2m").unwrap();
         let mut env = Env::new(sc, EnvConfig::default()).unwrap();
         for n in ["tiny-flat", "tiny-exit", "tiny-master"] {
-            let mut agent = agent_in(n, dir.path()).unwrap();
+            let mut agent = registry.agent(n).unwrap();
             let (obs, _) = env.reset(0);
             agent.reset(0);
             let cmd = agent
@@ -383,13 +402,11 @@ mod tests {
                     env: &env,
                 })
                 .unwrap();
-            assert!(cmd.action.iter().all(|a| a.is_finite()), "{n}: {cmd:?}");
+            assert!(cmd.action().iter().all(|a| a.is_finite()), "{n}: {cmd:?}");
         }
-        assert!(skills_in("tiny-master", dir.path()).is_ok());
-        assert!(skills_in("tiny-exit", dir.path()).is_ok());
-        let flat_skills = skills_in("tiny-flat", dir.path())
-            .err()
-            .map(|e| e.to_string());
+        assert!(registry.skills("tiny-master").is_ok());
+        assert!(registry.skills("tiny-exit").is_ok());
+        let flat_skills = registry.skills("tiny-flat").err().map(|e| e.to_string());
         assert!(
             flat_skills
                 .as_deref()
@@ -402,7 +419,8 @@ mod tests {
         assert!(listed
             .iter()
             .any(|a| a.name == "tiny-flat" && !a.hierarchical));
-        let err = agent_in("no-model", dir.path())
+        let err = registry
+            .agent("no-model")
             .err()
             .map(|e| e.to_string())
             .unwrap_or_default();
@@ -410,25 +428,62 @@ mod tests {
     }
 
     #[test]
+    fn a_registry_reads_its_directory_once_when_opened() {
+        let dir = TempDir::new("registry-once");
+        let lin = Linear::new(90, 12, 5);
+        let model = policy_model(90, &lin, &lin);
+        write_pair(
+            dir.path(),
+            &kinematic_card("early", Role::Flat, None),
+            &model,
+        );
+        let registry = Registry::open(dir.path()).unwrap();
+        write_pair(
+            dir.path(),
+            &kinematic_card("late", Role::Flat, None),
+            &model,
+        );
+        let names = registry.names();
+        assert!(names.contains(&"early".to_string()), "{names:?}");
+        assert!(!names.contains(&"late".to_string()), "{names:?}");
+        assert!(Registry::open(dir.path())
+            .unwrap()
+            .names()
+            .contains(&"late".to_string()));
+
+        let missing = Registry::open(dir.path().join("nope")).unwrap();
+        assert_eq!(missing.names(), ["scripted", "naive-drive", "random"]);
+        let not_a_dir = dir.path().join("early.json");
+        let err = Registry::open(&not_a_dir).unwrap_err().to_string();
+        assert!(
+            err.contains("cannot open the agent registry") && err.contains("early.json"),
+            "{err}"
+        );
+    }
+
+    #[test]
     fn every_listed_name_builds_and_names_are_unique() {
-        let names = names();
+        let registry = Registry::bundled();
+        let names = registry.names();
         assert!(names.contains(&"naive-drive".to_string()));
         assert!(names.contains(&"random".to_string()));
         for (i, n) in names.iter().enumerate() {
             assert!(!names[..i].contains(n), "duplicate agent {n}");
-            assert!(agent(n).is_ok(), "{n} does not build");
+            assert!(registry.agent(n).is_ok(), "{n} does not build");
         }
-        assert!(list().iter().all(|a| !a.description.is_empty()));
-        assert!(skills("scripted").is_ok());
-        assert!(list()
+        assert!(registry.list().iter().all(|a| !a.description.is_empty()));
+        assert!(registry.skills("scripted").is_ok());
+        assert!(registry
+            .list()
             .iter()
             .any(|a| a.name == "scripted" && a.hierarchical));
-        assert!(skills("naive-drive").is_err());
+        assert!(registry.skills("naive-drive").is_err());
     }
 
     #[test]
     fn unknown_names_list_the_known_ones() {
-        let err = agent("no-such-agent")
+        let err = Registry::bundled()
+            .agent("no-such-agent")
             .err()
             .expect("unknown agent is an error");
         let text = err.to_string();

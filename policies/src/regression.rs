@@ -24,7 +24,7 @@ pub fn check(exp: &Expectation, report: &EvalReport) -> Vec<String> {
         if let Some(e) = report.episodes.iter().find(|e| e.success != want) {
             fail(
                 "success",
-                format!("{} (seed {}, {})", e.success, e.seed, e.reason),
+                format!("{} (seed {}, {})", e.success, e.seed, e.reason_text()),
                 want.to_string(),
             );
         }
@@ -38,7 +38,12 @@ pub fn check(exp: &Expectation, report: &EvalReport) -> Vec<String> {
         if below(e.distance_m, want) {
             fail(
                 "min_distance_m",
-                format!("{:.3} m (seed {}, {})", e.distance_m, e.seed, e.reason),
+                format!(
+                    "{:.3} m (seed {}, {})",
+                    e.distance_m,
+                    e.seed,
+                    e.reason_text()
+                ),
                 format!(">= {want} m"),
             );
         }
@@ -50,7 +55,12 @@ pub fn check(exp: &Expectation, report: &EvalReport) -> Vec<String> {
         if below(want, e.distance_m) {
             fail(
                 "max_distance_m",
-                format!("{:.3} m (seed {}, {})", e.distance_m, e.seed, e.reason),
+                format!(
+                    "{:.3} m (seed {}, {})",
+                    e.distance_m,
+                    e.seed,
+                    e.reason_text()
+                ),
                 format!("<= {want} m"),
             );
         }
@@ -108,6 +118,7 @@ pub fn check_all(scenarios: &[Scenario], threads: usize) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pirate_sim::env::EndReason;
 
     fn episode(seed: u64, distance_m: f32, success: bool) -> EpisodeResult {
         EpisodeResult {
@@ -116,7 +127,12 @@ mod tests {
             success,
             steps: 100,
             sim_s: 5.0,
-            reason: if success { "success" } else { "step_limit" }.to_string(),
+            reason: if success {
+                EndReason::Success
+            } else {
+                EndReason::StepLimit
+            },
+            detail: None,
         }
     }
 

@@ -7,9 +7,10 @@
 //! | Exit Turn | J5, w4..w6 | J1..J4, J6 | w1..w3 |
 //!
 //! Unused wheels are held still (a zero speed set-point: PIRATE's geared motors do not
-//! back-drive). The executor enforces the mask, whatever a skill policy outputs.
+//! back-drive). [`Skill::command`] is the one place the mask and modes are applied: the
+//! executor, the scripted experts and the training environments all go through it.
 
-use pirate_sim::env::Action;
+use pirate_sim::env::{Action, Actuation};
 use pirate_sim::robot::{ControlMode, NUM_ACTUATORS};
 use serde::{Deserialize, Serialize};
 
@@ -78,6 +79,11 @@ impl Skill {
             Skill::ExitTurn => m[0..3].fill(false),
         }
         m
+    }
+
+    /// The actuation for `action` under this skill: its mask applied and its modes set.
+    pub fn command(self, action: &Action) -> Actuation {
+        Actuation::with_modes(self.apply_mask(action), self.modes())
     }
 
     /// `action` with the skill's unused components set to zero and the rest clamped to

@@ -5,10 +5,12 @@
 //! scalars on the `sim_time` and `step` timelines; skill switches and episode ends are text.
 
 use crate::protocol::{Frame, Scene};
+use glam::Vec3;
 use rerun::archetypes::{Boxes3D, DepthImage, LineStrips3D, Points3D, Scalars, TextLog};
 use rerun::datatypes::Quaternion;
+use rerun::external::re_log_encoding::EncodeError;
 use rerun::sink::MemorySinkStorage;
-use rerun::{RecordingStream, RecordingStreamBuilder, TimeCell};
+use rerun::{RecordingStream, RecordingStreamBuilder, RecordingStreamError, TimeCell};
 use std::path::{Path, PathBuf};
 
 /// Application id the recordings carry.
@@ -18,6 +20,46 @@ const APP_ID: &str = "pirate-hrl";
 const RING_POINTS: usize = 24;
 /// A ring every this many centerline points (1 cm apart): every 10 cm.
 const RING_EVERY: usize = 10;
+
+/// Why a session could not be recorded or its recording not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordingError {
+    /// The recordings directory could not be created.
+    #[error("cannot create {}: {source}", dir.display())]
+    CreateDir {
+        /// The directory.
+        dir: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// rerun could not open the in-memory recording.
+    #[error("cannot record session {id}: {source}")]
+    Record {
+        /// The session id.
+        id: String,
+        /// rerun's reason.
+        source: RecordingStreamError,
+    },
+    /// rerun could not connect to the live viewer.
+    #[error("cannot stream to the rerun viewer at {url}: {source}")]
+    Live {
+        /// The viewer's url.
+        url: String,
+        /// rerun's reason.
+        source: RecordingStreamError,
+    },
+    /// The recording could not be encoded as `.rrd` bytes.
+    #[error("cannot encode the recording: {0}")]
+    Encode(#[from] EncodeError),
+    /// The `.rrd` file could not be written.
+    #[error("cannot write {}: {source}", path.display())]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+}
 
 /// The rerun streams of one session: its recording and, optionally, a live viewer.
 #[derive(Clone)]
@@ -30,21 +72,34 @@ pub struct Recorder {
 impl Recorder {
     /// Starts recording session `id` to `path` (and streaming to `live`, a rerun gRPC url such
     /// as `rerun+http://127.0.0.1:9876/proxy`), logging the pipe of `scene`.
-    pub fn start(id: &str, path: &Path, live: Option<&str>, scene: &Scene) -> Result<Self, String> {
+    pub fn start(
+        id: &str,
+        path: &Path,
+        live: Option<&str>,
+        scene: &Scene,
+    ) -> Result<Self, RecordingError> {
         if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+            std::fs::create_dir_all(dir).map_err(|source| RecordingError::CreateDir {
+                dir: dir.to_path_buf(),
+                source,
+            })?;
         }
         let (recording, memory) = RecordingStreamBuilder::new(APP_ID)
             .recording_id(id)
             .memory()
-            .map_err(|e| format!("cannot record session {id}: {e}"))?;
+            .map_err(|source| RecordingError::Record {
+                id: id.to_string(),
+                source,
+            })?;
         let mut streams = vec![recording];
         if let Some(url) = live {
             let stream = RecordingStreamBuilder::new(APP_ID)
                 .recording_id(id)
                 .connect_grpc_opts(url)
-                .map_err(|e| format!("cannot stream to the rerun viewer at {url}: {e}"))?;
+                .map_err(|source| RecordingError::Live {
+                    url: url.to_string(),
+                    source,
+                })?;
             streams.push(stream);
         }
         let r = Self {
@@ -62,16 +117,19 @@ impl Recorder {
     }
 
     /// The whole recording so far as `.rrd` bytes (a complete file, footer included).
-    pub fn bytes(&self) -> Result<Vec<u8>, String> {
-        MemorySinkStorage::concat_memory_sinks_as_bytes(&[&self.memory])
-            .map_err(|e| format!("cannot encode the recording: {e}"))
+    pub fn bytes(&self) -> Result<Vec<u8>, RecordingError> {
+        Ok(MemorySinkStorage::concat_memory_sinks_as_bytes(&[
+            &self.memory
+        ])?)
     }
 
     /// Writes the recording so far to its file.
-    pub fn save(&self) -> Result<(), String> {
+    pub fn save(&self) -> Result<(), RecordingError> {
         let bytes = self.bytes()?;
-        std::fs::write(&self.path, bytes)
-            .map_err(|e| format!("cannot write {}: {e}", self.path.display()))
+        std::fs::write(&self.path, bytes).map_err(|source| RecordingError::Write {
+            path: self.path.clone(),
+            source,
+        })
     }
 
     fn each(&self, f: impl Fn(&RecordingStream) -> rerun::RecordingStreamResult<()>) {
@@ -147,41 +205,52 @@ impl Recorder {
 
 /// Circles of `radius` around the centerline every [`RING_EVERY`] points.
 fn rings(centerline: &[[f32; 3]], radius: f32) -> Vec<Vec<[f32; 3]>> {
-    let sub = |a: [f32; 3], b: [f32; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    let cross = |a: [f32; 3], b: [f32; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
-    let unit = |a: [f32; 3]| {
-        let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt().max(1e-9);
-        [a[0] / n, a[1] / n, a[2] / n]
-    };
     (1..centerline.len())
         .step_by(RING_EVERY)
         .map(|i| {
-            let c = centerline[i];
-            let t = unit(sub(c, centerline[i - 1]));
-            let helper = if t[2].abs() < 0.9 {
-                [0.0, 0.0, 1.0]
-            } else {
-                [1.0, 0.0, 0.0]
-            };
-            let a = unit(cross(t, helper));
-            let b = cross(t, a);
+            let c = Vec3::from(centerline[i]);
+            let t = (c - Vec3::from(centerline[i - 1])).normalize_or(Vec3::X);
+            let (a, b) = t.any_orthonormal_pair();
             (0..=RING_POINTS)
                 .map(|k| {
                     let phi = k as f32 / RING_POINTS as f32 * std::f32::consts::TAU;
-                    let (cs, sn) = (phi.cos() * radius, phi.sin() * radius);
-                    [
-                        c[0] + cs * a[0] + sn * b[0],
-                        c[1] + cs * a[1] + sn * b[1],
-                        c[2] + cs * a[2] + sn * b[2],
-                    ]
+                    (c + a * (phi.cos() * radius) + b * (phi.sin() * radius)).to_array()
                 })
                 .collect()
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rings_circle_the_centerline_across_the_pipe() {
+        // Along x, then turning up into z: a ring every RING_EVERY points.
+        let centerline: Vec<[f32; 3]> = (0..=40)
+            .map(|i| {
+                let s = i as f32 * 0.01;
+                if s <= 0.2 {
+                    [s, 0.0, 0.0]
+                } else {
+                    [0.2, 0.0, s - 0.2]
+                }
+            })
+            .collect();
+        let rings = rings(&centerline, 0.05);
+        assert_eq!(rings.len(), 4);
+        for (ring, i) in rings.iter().zip((1..centerline.len()).step_by(RING_EVERY)) {
+            let c = Vec3::from(centerline[i]);
+            let t = (c - Vec3::from(centerline[i - 1])).normalize();
+            assert_eq!(ring.len(), RING_POINTS + 1);
+            let gap = Vec3::from(ring[0]) - Vec3::from(ring[RING_POINTS]);
+            assert!(gap.length() < 1e-6, "the ring closes");
+            for p in ring {
+                let r = Vec3::from(*p) - c;
+                assert!((r.length() - 0.05).abs() < 1e-6, "{r:?}");
+                assert!(r.dot(t).abs() < 1e-6, "{r:?} leaves the plane across {t:?}");
+            }
+        }
+    }
 }

@@ -79,6 +79,6 @@ async fn sigkill_mid_session_loses_no_finished_trial() {
     again.wait().unwrap();
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(after.len(), 1, "{after:?}");
-    assert_eq!(after[0]["controller"], "naive-drive");
+    assert_eq!(after[0]["controller"]["agent"], "naive-drive");
     assert_eq!(after[0]["success"], true);
 }

@@ -2,8 +2,10 @@
 // view draws it (follow, orbit, cut-away), the keyboard drives a human session, a second page
 // watches it read-only, a human master picks skills by button and key, study mode hides the 3D
 // view and records the trial, the results page lists it with its recording and the CSV, and
-// errors show the server's message. Screenshots of every step go to the artifact directory.
-// Any console error, page error or failed request fails the test.
+// errors show the server's message. The page takes the joint ranges and the contact threshold
+// from the scene message: a page whose scene is altered on the way shows and sends what the
+// altered scene says. Screenshots of every step go to the artifact directory. Any console
+// error, page error or failed request fails the test.
 //
 //   node tests/browser/ui.mjs http://127.0.0.1:PORT ARTIFACT_DIR
 //
@@ -12,7 +14,7 @@
 import { mkdirSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { chromium } from "playwright-core";
-import { decodePng, variety } from "./png.mjs";
+import { PNG } from "pngjs";
 
 const [base, artifacts] = process.argv.slice(2);
 if (!base || !artifacts) {
@@ -57,17 +59,49 @@ async function shot(page, name) {
   return file;
 }
 
+/** How many distinct colours (quantised to 4 bits a channel) a decoded PNG has, and the share of pixels that differ from the first. */
+function variety(png) {
+  const { width, height, data } = png;
+  const colours = new Set();
+  let differ = 0;
+  for (let o = 0; o < width * height * 4; o += 4) {
+    colours.add(((data[o] >> 4) << 8) | ((data[o + 1] >> 4) << 4) | (data[o + 2] >> 4));
+    if (data[o] !== data[0] || data[o + 1] !== data[1] || data[o + 2] !== data[2]) differ++;
+  }
+  return { colours: colours.size, differing: differ / (width * height) };
+}
+
 /** The element's screenshot must be a picture: many colours, most pixels not the background. */
 async function assertDrawn(page, selector, what, minColours = 12) {
   const box = await page.locator(selector).boundingBox();
   if (!box) throw new Error(`${what} is not on the page`);
-  const png = decodePng(await page.screenshot({ clip: box }));
+  const png = PNG.sync.read(await page.screenshot({ clip: box }));
   const v = variety(png);
   log(`${what}: ${v.colours} colours, ${(v.differing * 100).toFixed(0)}% of pixels drawn`);
   if (v.colours < minColours || v.differing < 0.05) {
     throw new Error(`${what} looks blank (${v.colours} colours, ${(v.differing * 100).toFixed(1)}% drawn)`);
   }
 }
+
+/** The latest `scene` message each page received (pages listened to with `keepScenes`). */
+const scenes = new Map();
+
+function keepScenes(page) {
+  page.on("websocket", (ws) =>
+    ws.on("framereceived", ({ payload }) => {
+      if (typeof payload === "string" && payload.includes('"type":"scene"')) scenes.set(page, JSON.parse(payload));
+    }),
+  );
+}
+
+/** Each wheel's normal force as the wheels panel shows it (N), and whether it marks the wheel on the wall. */
+const wheelContacts = (page) =>
+  page.evaluate(() =>
+    [...document.querySelectorAll("#wheels tr")].slice(1).map((row) => ({
+      force: parseFloat(row.cells[3].textContent),
+      on: row.querySelector(".contact").classList.contains("on"),
+    })),
+  );
 
 const number = async (page, selector) => parseFloat(await page.locator(selector).innerText());
 
@@ -107,6 +141,7 @@ const browser = await chromium.launch({
 const context = await browser.newContext({ viewport: { width: 1440, height: 900 } });
 const page = await context.newPage();
 watch(page, "page");
+keepScenes(page);
 let failed = null;
 
 try {
@@ -147,6 +182,15 @@ try {
   await waitUntil(page, "the robot to move 0.1 m", (b) => parseFloat(document.getElementById("progress").textContent) > b + 0.1, before, 30000);
   await shot(page, "human-driving");
   await page.keyboard.up("KeyW");
+  const humanScene = scenes.get(page);
+  if (!humanScene || humanScene.session !== humanId) throw new Error("the page's scene message was not seen");
+  const threshold = humanScene.contact_threshold_n;
+  const contacts = await wheelContacts(page);
+  log(`wheel forces ${contacts.map((w) => `${w.force}${w.on ? "*" : ""}`).join(" ")} N (* on the wall, above the scene's ${threshold} N)`);
+  const misread = contacts.filter((w) => Math.abs(w.force - threshold) > 0.1 && w.on !== w.force > threshold);
+  if (contacts.length !== 6 || misread.length > 0) {
+    throw new Error(`the wheels panel disagrees with the scene's contact threshold ${threshold} N: ${JSON.stringify(contacts)}`);
+  }
   await page.keyboard.press("Digit2");
   await page.keyboard.down("ArrowUp");
   await waitUntil(page, "J4 and J5 commanded by the arrow key", () => {
@@ -174,7 +218,60 @@ try {
   await watcher.close();
   await endSession(page);
 
-  // 4. Human as master: the skill buttons and keys choose the scripted agent's skill.
+  // 4. The page takes the joint ranges and the contact threshold from the scene. A fresh page
+  //    whose scene messages are altered on the way in (J3's range moved to [0, max], the
+  //    contact threshold above any wheel's force) drives a human session: J3's position
+  //    set-point, primed from the joint's angle near 0, is -1 of the altered range, its meter
+  //    sits at the range's low end, and no wheel shows on the wall.
+  const j3 = humanScene.actuators.findIndex((a) => a.name === "J3");
+  const j3Range = humanScene.actuators[j3].range_rad;
+  if (!(humanScene.actuators[j3].kind === "joint" && j3Range[0] < 0 && j3Range[1] > 0)) {
+    throw new Error(`the scene's J3 has no range about 0: ${JSON.stringify(humanScene.actuators[j3])}`);
+  }
+  const alteredRange = [0, j3Range[1]];
+  const alteredThreshold = 10000;
+  const altered = await context.newPage();
+  watch(altered, "altered");
+  await altered.routeWebSocket(/\/ws(\?.*)?$/, (ws) => {
+    const server = ws.connectToServer();
+    server.onMessage((message) => {
+      if (typeof message === "string" && message.includes('"type":"scene"')) {
+        const scene = JSON.parse(message);
+        scene.actuators[j3].range_rad = alteredRange;
+        scene.contact_threshold_n = alteredThreshold;
+        ws.send(JSON.stringify(scene));
+      } else {
+        ws.send(message);
+      }
+    });
+  });
+  await altered.goto(`${base}/`);
+  await waitUntil(altered, "the scenario list", () => document.querySelectorAll("#scenario option").length > 3);
+  await startSession(altered, { scenario: "straight-2m", controller: "human", speed: 1 });
+  await waitUntil(altered, "control of the altered page's session", () => document.getElementById("role").textContent === "in control");
+  await waitUntil(altered, "J3's command from the altered range", () => {
+    const values = [...document.querySelectorAll("#commands b")].map((b) => parseFloat(b.textContent));
+    return values.length === 12 && values[8] <= -0.9;
+  }, null, 10000);
+  await waitUntil(altered, "a wheel force above the real threshold", (t) =>
+    [...document.querySelectorAll("#wheels tr")].slice(1).some((row) => parseFloat(row.cells[3].textContent) > t), threshold, 10000);
+  const alteredContacts = await wheelContacts(altered);
+  if (alteredContacts.some((w) => w.on)) {
+    throw new Error(`the scene says contact is above ${alteredThreshold} N, yet the panel shows wheels on the wall: ${JSON.stringify(alteredContacts)}`);
+  }
+  const j3Meter = await altered.evaluate(() => {
+    const bar = document.querySelectorAll("#joints tr")[3].querySelector(".meter i");
+    return { left: bar.style.left, width: bar.style.width };
+  });
+  if (j3Meter.left !== "0%" || j3Meter.width !== "50%") {
+    throw new Error(`J3's meter is not at the altered range's low end: ${JSON.stringify(j3Meter)}`);
+  }
+  log(`altered scene: J3 range ${alteredRange.map((x) => x.toFixed(3))} rad, contact above ${alteredThreshold} N: J3 sent at the low end, no wheel on the wall`);
+  await shot(altered, "altered-scene");
+  await endSession(altered);
+  await altered.close();
+
+  // 5. Human as master: the skill buttons and keys choose the scripted agent's skill.
   await startSession(page, { scenario: "straight-2m", controller: "master:scripted", speed: 1 });
   await waitUntil(page, "control of the master session", () => document.getElementById("role").textContent === "in control");
   if (!(await page.locator("#skill-buttons").isVisible())) throw new Error("no skill buttons for a human master");
@@ -186,7 +283,7 @@ try {
   await shot(page, "human-master");
   await endSession(page);
 
-  // 5. Study mode: the 3D view is hidden, the depth image shown; the trial is recorded.
+  // 6. Study mode: the 3D view is hidden, the depth image shown; the trial is recorded.
   const studyId = await startSession(page, {
     scenario: "straight-2m",
     controller: "agent:scripted",
@@ -205,10 +302,10 @@ try {
   log(`study: ${trialText.replace(/\s+/g, " ")}`);
   await shot(page, "study-trial-recorded");
 
-  // 6. The results page lists the trial, with the CSV, the plot and the recording link.
+  // 7. The results page lists the trial, with the CSV, the plot and the recording link.
   await page.goto(`${base}/results.html`);
   await waitUntil(page, "the results table", () => document.querySelectorAll(".results-table tr").length > 1);
-  const row = page.locator('[data-scenario="straight-2m"] tr[data-controller="scripted"]');
+  const row = page.locator('[data-scenario="straight-2m"] tr[data-controller="agent:scripted"]');
   if ((await row.count()) !== 1) throw new Error("no scripted row for straight-2m on the results page");
   const trialRow = page.locator(`#trials tr[data-session="${studyId}"]`);
   await trialRow.waitFor({ timeout: 10000 });
@@ -220,12 +317,12 @@ try {
   log(`recording ${rrd}: ${(await rrdResponse.body()).length} bytes`);
   const csvHref = await page.locator("#csv").getAttribute("href");
   const csv = await (await page.request.get(`${base}${csvHref}`)).text();
-  if (!csv.startsWith("scenario,controller,trials")) throw new Error(`unexpected CSV: ${csv.slice(0, 80)}`);
+  if (!csv.startsWith("scenario,controller_kind,controller,trials")) throw new Error(`unexpected CSV: ${csv.slice(0, 80)}`);
   if ((await page.locator(".plot rect.bar").count()) < 1) throw new Error("the results page has no distance bars");
   await assertDrawn(page, '[data-scenario="straight-2m"] .plot', "distance plot", 3);
   await shot(page, "results");
 
-  // 7. Errors are shown: the server's message for a missing session, the form's own check.
+  // 8. Errors are shown: the server's message for a missing session, the form's own check.
   expectedFailure = "/api/sessions/no-such-session";
   await page.goto(`${base}/#session=no-such-session&role=watch`);
   await waitUntil(page, "the server's error message", () => document.getElementById("toasts").textContent.includes("session `no-such-session` does not exist"));

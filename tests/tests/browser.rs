@@ -1,25 +1,21 @@
 //! The browser UI in headless Chromium: starts the server in-process on a free port with the
 //! repository's `web/`, then runs `node tests/browser/ui.mjs BASE_URL ARTIFACT_DIR` (Debian
-//! `chromium`, npm `playwright-core` installed by `.ci/run`), which drives the UI and saves a
-//! screenshot of every step under `target/browser-artifacts/`.
+//! `chromium`, npm `playwright-core` and `pngjs` pinned in `tests/browser/package-lock.json`),
+//! which drives the UI and saves a screenshot of every step under `target/browser-artifacts/`.
 //!
-//! Without node, chromium or `tests/browser/node_modules/playwright-core` the test says why and
-//! passes, unless `PIRATE_REQUIRE_BROWSER` is set (as in CI).
+//! Missing npm packages are installed first (`npm ci` in `tests/browser`). Without chromium,
+//! node or npm the test is ignored, with the reason in the test summary (the build script
+//! probes for them), unless `PIRATE_REQUIRE_BROWSER` is set (as in CI): then it fails.
 
 use pirate_server::app::{self, ServerConfig};
 use pirate_server::session::ManagerConfig;
+use pirate_tests::{probe, repo, temp_dir};
 use std::path::{Path, PathBuf};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 /// The browser script's time limit.
 const TIMEOUT: Duration = Duration::from_secs(300);
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("tests/ sits in the repository")
-        .to_path_buf()
-}
 
 /// `target/browser-artifacts`, beside the build's `release/` (wherever the target dir is).
 fn artifact_dir() -> PathBuf {
@@ -30,75 +26,75 @@ fn artifact_dir() -> PathBuf {
         .unwrap_or_else(|| repo().join("target/browser-artifacts"))
 }
 
-/// Where chromium should be: `$PIRATE_CHROMIUM`, else Debian's `/usr/bin/chromium`.
-fn chromium_path() -> PathBuf {
-    std::env::var_os("PIRATE_CHROMIUM")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"))
+/// The dependencies in `dir`'s `package.json` that `dir/node_modules` lacks.
+fn missing_packages(dir: &Path) -> Vec<String> {
+    let text =
+        std::fs::read_to_string(dir.join("package.json")).expect("tests/browser/package.json");
+    let manifest: serde_json::Value = serde_json::from_str(&text).expect("package.json is JSON");
+    let deps = manifest["dependencies"]
+        .as_object()
+        .expect("package.json lists dependencies");
+    deps.keys()
+        .filter(|name| {
+            !dir.join("node_modules")
+                .join(name)
+                .join("package.json")
+                .is_file()
+        })
+        .cloned()
+        .collect()
 }
 
-fn chromium() -> Option<PathBuf> {
-    let path = chromium_path();
-    path.is_file().then_some(path)
-}
-
-/// Why the browser test cannot run here, if it cannot.
-fn missing() -> Option<String> {
-    let node = std::process::Command::new("node").arg("--version").output();
-    if !matches!(node, Ok(ref o) if o.status.success()) {
-        return Some("node is not installed".into());
+/// Installs the pinned npm packages when some are missing (`npm ci`).
+fn install_packages(dir: &Path) {
+    let missing = missing_packages(dir);
+    if missing.is_empty() {
+        return;
     }
-    if chromium().is_none() {
-        return Some(format!(
-            "chromium is not at {} (apt-get install chromium, or set PIRATE_CHROMIUM)",
-            chromium_path().display()
-        ));
-    }
-    let pw = repo().join("tests/browser/node_modules/playwright-core");
-    if !pw.is_dir() {
-        return Some(format!(
-            "{} is missing (npm ci in tests/browser)",
-            pw.display()
-        ));
-    }
-    None
-}
-
-/// A scratch directory removed when dropped.
-struct Scratch(PathBuf);
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+    println!(
+        "npm ci in {} (missing {})",
+        dir.display(),
+        missing.join(", ")
+    );
+    let out = Command::new("npm")
+        .args(["ci", "--no-audit", "--no-fund"])
+        .current_dir(dir)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run npm ({e}): apt-get install nodejs npm"));
+    assert!(
+        out.status.success(),
+        "npm ci in {} failed ({}):\n{}{}",
+        dir.display(),
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let still = missing_packages(dir);
+    assert!(still.is_empty(), "npm ci left {still:?} missing");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(
+    no_browser,
+    ignore = "needs Debian's chromium and npm: apt-get install chromium nodejs npm"
+)]
 async fn the_ui_drives_watches_studies_and_shows_results_in_chromium() {
-    if let Some(why) = missing() {
-        if std::env::var_os("PIRATE_REQUIRE_BROWSER").is_some() {
-            panic!("PIRATE_REQUIRE_BROWSER is set but the browser test cannot run: {why}");
-        }
-        eprintln!("browser test skipped: {why}");
-        return;
-    }
-    let scratch = Scratch(std::env::temp_dir().join(format!(
-        "pirate-browser-test-{}-{}",
-        std::process::id(),
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_nanos())
-            .unwrap_or(0)
-    )));
-    std::fs::create_dir_all(&scratch.0).unwrap();
+    let chromium = probe::chromium().unwrap_or_else(|| {
+        panic!(
+            "no chromium (${} or chromium on PATH): apt-get install chromium",
+            probe::CHROMIUM
+        )
+    });
+    install_packages(&repo().join("tests/browser"));
+    let scratch = temp_dir("browser");
     let running = app::start(ServerConfig {
         addr: "127.0.0.1:0".parse().unwrap(),
-        db: scratch.0.join("study.sqlite"),
+        db: scratch.path().join("study.sqlite"),
         token: None,
         sessions: ManagerConfig {
             max_sessions: 8,
             idle_timeout: Duration::from_secs(600),
-            recordings: Some(scratch.0.join("recordings")),
+            recordings: Some(scratch.path().join("recordings")),
             rerun_live: None,
         },
         web_dir: repo().join("web"),
@@ -115,7 +111,7 @@ async fn the_ui_drives_watches_studies_and_shows_results_in_chromium() {
     node.arg(repo().join("tests/browser/ui.mjs"))
         .arg(&base)
         .arg(&artifacts)
-        .env("PIRATE_CHROMIUM", chromium().unwrap())
+        .env(probe::CHROMIUM, &chromium)
         .kill_on_drop(true);
     let output = tokio::time::timeout(TIMEOUT, node.output())
         .await

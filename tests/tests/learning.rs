@@ -1,12 +1,14 @@
 //! A training run end to end on the real pipe: PPO updates, the learning curve, a resumed
-//! run, the exported ONNX model driving the robot through tract, and the curve plot.
+//! run, the exported ONNX model driving the robot through tract; and the curve plot.
 
+use pirate_learn::curve::CURVE_COLUMNS;
+use pirate_learn::plot::{plot, Group};
+use pirate_learn::run::{env_config, train};
+use pirate_learn::{LearnError, TrainConfig};
 use pirate_policies::eval::run_episode;
-use pirate_policies::learn::plot::{plot, Group};
-use pirate_policies::learn::run::{env_config, train, CURVE_HEADER};
-use pirate_policies::learn::TrainConfig;
 use pirate_policies::onnx;
 use pirate_sim::scenario;
+use pirate_tests::temp_dir;
 
 fn config(steps: u64) -> TrainConfig {
     TrainConfig::from_toml(&format!(
@@ -35,9 +37,9 @@ branch = [32, 16]
 }
 
 #[test]
-fn a_run_trains_resumes_exports_and_plots() {
-    let dir = std::env::temp_dir().join(format!("pirate-learning-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+fn a_run_trains_resumes_and_exports_a_model_that_drives() {
+    let tmp = temp_dir("learning");
+    let dir = tmp.path();
     let (run_dir, models) = (dir.join("run"), dir.join("models"));
     // Stopped after one of its two updates: checkpointed, not exported.
     let done = std::cell::Cell::new(0);
@@ -78,7 +80,10 @@ fn a_run_trains_resumes_exports_and_plots() {
         |_, _| {},
         || false,
     );
-    assert!(refused.unwrap_err().contains("another configuration"));
+    assert!(
+        matches!(refused, Err(LearnError::CheckpointMismatch { .. })),
+        "{refused:?}"
+    );
     // Raising total_steps extends the finished run.
     let mut extended = Vec::new();
     let longer = train(
@@ -94,7 +99,7 @@ fn a_run_trains_resumes_exports_and_plots() {
     assert_eq!((longer.steps, extended), (300, vec![3]));
     let curve = std::fs::read_to_string(run_dir.join("curve.csv")).unwrap();
     let lines: Vec<&str> = curve.lines().collect();
-    assert_eq!(lines[0], CURVE_HEADER);
+    assert_eq!(lines[0], CURVE_COLUMNS.join(","));
     assert_eq!(lines.len(), 4, "{curve}");
     // The exported model loads through the ONNX contract and drives an episode.
     let card = first.card.unwrap();
@@ -103,29 +108,45 @@ fn a_run_trains_resumes_exports_and_plots() {
     let result = run_episode(&sc, &env_config(&config(200)), policy.as_mut(), 3).unwrap();
     assert_eq!(result.steps, 60);
     assert!(result.distance_m.is_finite());
-    // The curve plots.
-    let png = dir.join("curve.png");
+}
+
+/// The learning-curve plot of two seeds' `curve.csv` (the training run's columns).
+#[test]
+#[cfg_attr(
+    no_font,
+    ignore = "needs the plots' font: apt-get install fonts-dejavu-core"
+)]
+fn learning_curves_plot_to_a_png() {
+    let tmp = temp_dir("plot");
+    let columns = CURVE_COLUMNS.len();
+    let runs = (0..2)
+        .map(|seed| {
+            let run = tmp.path().join(format!("seed-{seed}"));
+            std::fs::create_dir_all(&run).unwrap();
+            let mut curve = format!("{}\n", CURVE_COLUMNS.join(","));
+            for update in 1..=5u32 {
+                let mut row = vec![update.to_string(), (100 * update).to_string()];
+                row.extend((2..columns).map(|_| format!("{:.2}", 0.1 * f64::from(update + seed))));
+                curve.push_str(&row.join(","));
+                curve.push('\n');
+            }
+            std::fs::write(run.join("curve.csv"), curve).unwrap();
+            run
+        })
+        .collect();
+    let png = tmp.path().join("curve.png");
     let group = Group {
         label: "tiny".into(),
-        runs: vec![run_dir.clone()],
+        runs,
     };
-    plot(&[group], "mean_reward", "tiny", &png).unwrap_or_else(|e| {
-        // Only a missing font may excuse a plot (CI installs it).
-        assert!(
-            e.contains("fonts-dejavu-core") && std::env::var_os("PIRATE_REQUIRE_FONT").is_none(),
-            "{e}"
-        );
-    });
-    if png.exists() {
-        assert!(std::fs::metadata(&png).unwrap().len() > 5_000);
-    }
-    let _ = std::fs::remove_dir_all(&dir);
+    plot(&[group], "mean_reward", "tiny", &png).unwrap();
+    assert!(std::fs::metadata(&png).unwrap().len() > 5_000);
 }
 
 #[test]
 fn an_hrl_simul_run_exports_a_master_and_its_three_skills() {
-    let dir = std::env::temp_dir().join(format!("pirate-simul-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = temp_dir("simul");
+    let dir = tmp.path();
     let config = TrainConfig::from_toml(
         r#"
 name = "tiny-simul"
@@ -173,15 +194,14 @@ branch = [16]
             .unwrap()
             .contains(&format!("\"skill\": \"{skill}\"")));
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A tiny warm-started run: `regime`-specific lines, behaviour cloning of the scripted expert
 /// in two rounds of 60 labels (the expert's, then the clone's), then PPO; returns the rounds
 /// of the run directory's warm-start report and the card text.
 fn warm_started(name: &str, lines: &str) -> (Vec<serde_json::Value>, String) {
-    let dir = std::env::temp_dir().join(format!("pirate-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = temp_dir(name);
+    let dir = tmp.path();
     let config = TrainConfig::from_toml(&format!(
         r#"
 name = "{name}"
@@ -217,7 +237,6 @@ epochs = 40
     .unwrap();
     let report = std::fs::read_to_string(run_dir.join("warm_start.json")).unwrap();
     let card = std::fs::read_to_string(out.card.unwrap()).unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
     let rounds: Vec<serde_json::Value> = serde_json::from_str(&report).unwrap();
     assert_eq!(rounds.len(), 2);
     assert_eq!(

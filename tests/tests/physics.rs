@@ -1,12 +1,13 @@
 //! Physical tests of the robot in pipes: clamping, driving, climbing, J3, determinism, soak.
 
-use pirate_sim::env::{Env, EnvConfig};
+use pirate_sim::env::{Actuation, Env, EnvConfig};
 use pirate_sim::pipe::{PipeNetwork, SegmentSpec};
 use pirate_sim::robot::actuators::position_action;
 use pirate_sim::robot::{ControlMode, RobotParams};
 use pirate_sim::scenario;
 use pirate_sim::sensors::readings;
 use pirate_sim::world::{PhysicsConfig, StartPose, World};
+use pirate_tests::{l_pipe, l_pipe_rise_start};
 use rand::{Rng, SeedableRng};
 
 const CLAMP: [f32; 12] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.3, 0.3, 0.0, 0.3, 0.3, 0.0];
@@ -27,18 +28,8 @@ fn straight_rolled(d: f32, clamped: bool, roll: f32) -> World {
 
 fn vertical(clamped: bool) -> World {
     let d = 0.1;
-    let net = PipeNetwork::new(
-        d,
-        vec![
-            SegmentSpec::Straight { length: 1.0 },
-            SegmentSpec::Bend {
-                radius_d: 2.0,
-                direction_deg: 0.0,
-            },
-            SegmentSpec::Straight { length: 2.0 },
-        ],
-    );
-    let s_front = 1.0 + 0.2 * std::f32::consts::FRAC_PI_2 + 0.8;
+    let net = l_pipe(d, 2.0);
+    let s_front = l_pipe_rise_start(d) + 0.8;
     let start = StartPose {
         s_front,
         roll: 0.0,
@@ -213,7 +204,7 @@ fn same_seed_and_actions_give_identical_trajectories() {
         let mut out = Vec::new();
         for _ in 0..60 {
             let a: [f32; 12] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
-            let s = env.step(&a);
+            let s = env.step(&Actuation::flat(a)).unwrap();
             out.extend(s.obs);
             out.push(s.reward);
         }
@@ -244,7 +235,7 @@ fn random_action_soak_never_panics_and_stays_finite() {
                 if rng.random_bool(0.05) {
                     a[rng.random_range(0..12)] = f32::NAN;
                 }
-                let s = env.step(&a);
+                let s = env.step(&Actuation::flat(a)).unwrap();
                 assert!(s.obs.iter().all(|v| v.is_finite()), "{name} #{episode}");
                 assert!(s.reward.is_finite());
                 if s.terminated || s.truncated {
@@ -266,7 +257,7 @@ fn a_start_inside_a_bend_settles_without_diverging() {
         let (_, info) = env.reset(seed);
         assert!(info.end.is_none(), "seed {seed}: {:?}", info.end);
         for _ in 0..40 {
-            let s = env.step(&[0.0; 12]);
+            let s = env.step(&Actuation::flat([0.0; 12])).unwrap();
             assert!(s.info.end.is_none(), "seed {seed}: {:?}", s.info.end);
         }
         let w = env.world().unwrap();

@@ -3,16 +3,14 @@
 
 use pirate_sim::pipe::{PipeNetwork, SegmentShape};
 use pirate_sim::scenario::{self, find_self_overlap, Scenario, ScenarioError, ROBOT_LENGTH_M};
+use pirate_tests::repo;
 use rapier3d::math::Vector;
 use std::path::PathBuf;
 
 const SEEDS: u64 = 50;
 
 fn fixture(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures")
-        .join("broken")
-        .join(name)
+    repo().join("tests/fixtures/broken").join(name)
 }
 
 #[test]

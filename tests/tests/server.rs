@@ -4,52 +4,31 @@
 use futures_util::{SinkExt, StreamExt};
 use pirate_server::app::{self, ServerConfig};
 use pirate_server::session::ManagerConfig;
+use pirate_tests::{temp_dir, TempDir};
 use serde_json::{json, Value};
 use std::net::SocketAddr;
-use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tokio_tungstenite::tungstenite::Message;
 
 type Ws =
     tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
 
-/// A scratch directory removed when dropped.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(tag: &str) -> Self {
-        let p = std::env::temp_dir().join(format!(
-            "pirate-server-test-{tag}-{}-{}",
-            std::process::id(),
-            Instant::now().elapsed().as_nanos()
-        ));
-        std::fs::create_dir_all(&p).unwrap();
-        Self(p)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn config(dir: &Scratch, token: Option<&str>, max_sessions: usize) -> ServerConfig {
+fn config(dir: &TempDir, token: Option<&str>, max_sessions: usize) -> ServerConfig {
     ServerConfig {
         addr: "127.0.0.1:0".parse().unwrap(),
-        db: dir.0.join("study.sqlite"),
+        db: dir.path().join("study.sqlite"),
         token: token.map(str::to_string),
         sessions: ManagerConfig {
             max_sessions,
             idle_timeout: Duration::from_secs(600),
-            recordings: Some(dir.0.join("recordings")),
+            recordings: Some(dir.path().join("recordings")),
             rerun_live: None,
         },
-        web_dir: dir.0.join("web"),
+        web_dir: dir.path().join("web"),
     }
 }
 
-async fn start(dir: &Scratch, token: Option<&str>, max_sessions: usize) -> SocketAddr {
+async fn start(dir: &TempDir, token: Option<&str>, max_sessions: usize) -> SocketAddr {
     app::start(config(dir, token, max_sessions))
         .await
         .unwrap()
@@ -132,7 +111,7 @@ fn drive(wheels: f64) -> Value {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_human_session_streams_its_scene_and_frames_and_follows_actions() {
-    let dir = Scratch::new("human");
+    let dir = temp_dir("server-human");
     let addr = start(&dir, None, 4).await;
     assert_eq!(get(addr, "/api/health").await["status"], "ok");
     let (status, info) = create(
@@ -198,7 +177,7 @@ async fn a_human_session_streams_its_scene_and_frames_and_follows_actions() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_agent_session_runs_to_the_end_and_its_trial_is_in_the_results() {
-    let dir = Scratch::new("agent");
+    let dir = temp_dir("server-agent");
     let addr = start(&dir, None, 4).await;
     let (status, info) = create(
         addr,
@@ -208,20 +187,23 @@ async fn an_agent_session_runs_to_the_end_and_its_trial_is_in_the_results() {
     assert_eq!(status, 201, "{info}");
     let id = info["id"].as_str().unwrap().to_string();
     let mut ws = connect(addr, &id).await;
-    let ended = loop {
-        let ev = next_of(&mut ws, "event", Duration::from_secs(60)).await;
-        if ev["event"] == "episode_ended" {
-            break ev;
-        }
-    };
-    assert!(
-        ended["detail"].as_str().unwrap().contains("Success"),
-        "{ended}"
-    );
+    let ended = next_of(&mut ws, "episode_ended", Duration::from_secs(60)).await;
+    assert_eq!(ended["reason"], "success", "{ended}");
+    assert_eq!(ended["success"], true, "{ended}");
+    let trial_id = ended["trial_id"].as_i64().expect("the episode is a trial");
     let trials = get(addr, "/api/trials?controller=naive-drive").await;
     let t = &trials.as_array().unwrap()[0];
+    assert_eq!(t["id"], trial_id, "the event names the recorded trial");
+    let by_id = get(addr, &format!("/api/trials?id={trial_id}")).await;
+    assert_eq!(by_id.as_array().unwrap().len(), 1, "{by_id}");
+    assert_eq!(by_id[0], *t);
     assert_eq!(t["scenario"], "straight-2m");
     assert_eq!(t["success"], true);
+    assert_eq!(t["end_reason"], "success");
+    assert_eq!(
+        t["controller"],
+        json!({"kind": "agent", "agent": "naive-drive"})
+    );
     assert!(t["distance_m"].as_f64().unwrap() > 1.9, "{t}");
     let results = get(addr, "/api/study/results").await;
     let s = results
@@ -230,7 +212,7 @@ async fn an_agent_session_runs_to_the_end_and_its_trial_is_in_the_results() {
         .iter()
         .find(|s| s["scenario"] == "straight-2m")
         .expect("straight-2m in the results");
-    assert_eq!(s["controllers"][0]["controller"], "naive-drive");
+    assert_eq!(s["controllers"][0]["controller"]["agent"], "naive-drive");
     assert_eq!(s["controllers"][0]["trials"], 1);
     let csv = reqwest::get(format!("http://{addr}/api/study/results.csv"))
         .await
@@ -240,7 +222,7 @@ async fn an_agent_session_runs_to_the_end_and_its_trial_is_in_the_results() {
         .unwrap();
     assert!(
         csv.lines()
-            .any(|l| l.starts_with("straight-2m,naive-drive,1,1,")),
+            .any(|l| l.starts_with("straight-2m,agent,naive-drive,1,1,")),
         "{csv}"
     );
 
@@ -254,9 +236,6 @@ async fn an_agent_session_runs_to_the_end_and_its_trial_is_in_the_results() {
         "not an .rrd: {:?}",
         &bytes[..bytes.len().min(8)]
     );
-    let file = dir.0.join("downloaded.rrd");
-    std::fs::write(&file, &bytes).unwrap();
-    verify_rrd(&file);
 
     // Once the session is gone, its recording comes from the file its episode end wrote.
     let deleted = reqwest::Client::new()
@@ -280,30 +259,61 @@ async fn an_agent_session_runs_to_the_end_and_its_trial_is_in_the_results() {
     }
 }
 
-/// `rerun rrd verify` (PyPI `rerun-sdk`, installed by `.ci/run`) accepts the file. Without the
-/// CLI the check is skipped with a note, unless `PIRATE_REQUIRE_RERUN` is set (as in CI).
-fn verify_rrd(file: &std::path::Path) {
-    match std::process::Command::new("rerun")
+/// Starts `naive-drive` on `straight-2m` at 16× and waits for its episode to end (it reaches
+/// the end in about a second); returns the session's id.
+async fn naive_drive_to_the_end(addr: SocketAddr) -> String {
+    let (status, info) = create(
+        addr,
+        json!({"scenario": "straight-2m", "controller": "naive-drive", "speed": 16.0}),
+    )
+    .await;
+    assert_eq!(status, 201, "{info}");
+    let id = info["id"].as_str().unwrap().to_string();
+    let mut ws = connect(addr, &id).await;
+    next_of(&mut ws, "episode_ended", Duration::from_secs(60)).await;
+    id
+}
+
+/// Why a rerun test fails when the rerun CLI (PyPI `rerun-sdk` 0.36.3, installed by
+/// `.ci/run`) cannot be started.
+fn no_rerun(e: std::io::Error) -> String {
+    format!("cannot run the rerun CLI ({e}): pip install rerun-sdk==0.36.3")
+}
+
+/// `rerun rrd verify` accepts a finished session's recording as the server serves it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(
+    no_rerun,
+    ignore = "needs the rerun CLI: pip install rerun-sdk==0.36.3"
+)]
+async fn rerun_verifies_a_finished_sessions_recording() {
+    let dir = temp_dir("server-verify");
+    let addr = start(&dir, None, 2).await;
+    let id = naive_drive_to_the_end(addr).await;
+    let bytes = reqwest::get(format!("http://{addr}/api/sessions/{id}/recording.rrd"))
+        .await
+        .unwrap()
+        .bytes()
+        .await
+        .unwrap();
+    let file = dir.path().join("downloaded.rrd");
+    std::fs::write(&file, &bytes).unwrap();
+    let out = std::process::Command::new("rerun")
         .args(["rrd", "verify"])
-        .arg(file)
+        .arg(&file)
         .output()
-    {
-        Ok(out) => assert!(
-            out.status.success(),
-            "rerun rrd verify refused the recording: {}{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        ),
-        Err(e) if std::env::var_os("PIRATE_REQUIRE_RERUN").is_none() => {
-            eprintln!("rerun CLI not found ({e}); .rrd not verified")
-        }
-        Err(e) => panic!("PIRATE_REQUIRE_RERUN is set but the rerun CLI is missing: {e}"),
-    }
+        .unwrap_or_else(|e| panic!("{}", no_rerun(e)));
+    assert!(
+        out.status.success(),
+        "rerun rrd verify refused the recording: {}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn thousands_of_malformed_messages_each_get_an_error_and_the_session_goes_on() {
-    let dir = Scratch::new("fuzz");
+    let dir = temp_dir("server-fuzz");
     let addr = start(&dir, None, 4).await;
     let (_, info) = create(
         addr,
@@ -359,7 +369,7 @@ async fn thousands_of_malformed_messages_each_get_an_error_and_the_session_goes_
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_requests_limits_and_tokens_are_refused_with_a_reason() {
-    let dir = Scratch::new("limits");
+    let dir = temp_dir("server-limits");
     let addr = start(&dir, None, 2).await;
     let (status, err) = create(
         addr,
@@ -405,8 +415,24 @@ async fn bad_requests_limits_and_tokens_are_refused_with_a_reason() {
         .await
         .unwrap();
     assert_eq!(r.status().as_u16(), 404);
+    // A body over the 16 KiB limit is refused as too large, not as bad JSON.
+    let big = json!({"scenario": "straight-2m", "controller": "human", "operator": "x".repeat(20 * 1024)});
+    let r = reqwest::Client::new()
+        .post(format!("http://{addr}/api/sessions"))
+        .json(&big)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 413);
+    let err = r.json::<Value>().await.unwrap();
+    assert_eq!(err["code"], "too_large", "{err}");
+    let r = reqwest::get(format!("http://{addr}/api/trials?limit=many"))
+        .await
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 400);
+    assert_eq!(r.json::<Value>().await.unwrap()["code"], "bad_query");
 
-    let guarded_dir = Scratch::new("token");
+    let guarded_dir = temp_dir("server-token");
     let guarded = start(&guarded_dir, Some("s3cret"), 2).await;
     let (status, err) = create(
         guarded,
@@ -436,7 +462,7 @@ async fn bad_requests_limits_and_tokens_are_refused_with_a_reason() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_human_master_picks_the_skills_of_the_scripted_agent() {
-    let dir = Scratch::new("master");
+    let dir = temp_dir("server-master");
     let addr = start(&dir, None, 2).await;
     let (status, info) = create(
         addr,
@@ -469,26 +495,23 @@ fn free_port() -> u16 {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(
+    no_rerun,
+    ignore = "needs the rerun CLI: pip install rerun-sdk==0.36.3"
+)]
 async fn a_live_rerun_viewer_receives_the_session() {
-    let dir = Scratch::new("live");
+    let dir = temp_dir("server-live");
     let port = free_port();
-    let saved = dir.0.join("live.rrd");
+    let saved = dir.path().join("live.rrd");
     // `rerun --save` listens for SDK connections and writes what arrives to a file.
-    let child = std::process::Command::new("rerun")
+    let mut child = std::process::Command::new("rerun")
         .arg("--save")
         .arg(&saved)
         .args(["--port", &port.to_string()])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
-        .spawn();
-    let mut child = match child {
-        Ok(c) => c,
-        Err(e) if std::env::var_os("PIRATE_REQUIRE_RERUN").is_none() => {
-            eprintln!("rerun CLI not found ({e}); live streaming not tested");
-            return;
-        }
-        Err(e) => panic!("PIRATE_REQUIRE_RERUN is set but the rerun CLI is missing: {e}"),
-    };
+        .spawn()
+        .unwrap_or_else(|e| panic!("{}", no_rerun(e)));
     let deadline = Instant::now() + Duration::from_secs(20);
     while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
         assert!(Instant::now() < deadline, "rerun never listened on {port}");
@@ -497,16 +520,7 @@ async fn a_live_rerun_viewer_receives_the_session() {
     let mut cfg = config(&dir, None, 4);
     cfg.sessions.rerun_live = Some(format!("rerun+http://127.0.0.1:{port}/proxy"));
     let addr = app::start(cfg).await.unwrap().addr;
-    let (status, info) = create(
-        addr,
-        json!({"scenario": "straight-2m", "controller": "naive-drive", "speed": 16.0}),
-    )
-    .await;
-    assert_eq!(status, 201, "{info}");
-    let id = info["id"].as_str().unwrap().to_string();
-    let mut ws = connect(addr, &id).await;
-    while next_of(&mut ws, "event", Duration::from_secs(60)).await["event"] != "episode_ended" {}
-    drop(ws);
+    let id = naive_drive_to_the_end(addr).await;
     let deleted = reqwest::Client::new()
         .delete(format!("http://{addr}/api/sessions/{id}"))
         .send()

@@ -1,11 +1,11 @@
 // The panels beside the 3D view: the depth image as the agents see it, the episode's status
 // and time, progress and reward, the skill and a timeline of the master's choices, joints,
-// wheels, the commands sent, and the event log.
+// wheels, the commands sent, and the event log. The actuators' names, the joints' ranges, the
+// wheels' top speed and the force that counts as contact come from the session's scene.
 
-import { ACTUATORS } from "./teleop.js";
+import { positionAction } from "./teleop.js";
+import { controllerLabel, endReasonLabel } from "./vocab.js";
 
-const JOINT_RANGE_DEG = [110, 110, 180, 110, 110, 90];
-const WHEEL_MAX_RAD_S = 7;
 const SKILL_COLORS = { "clamp-drive": "#4fb3ff", "enter-turn": "#f2b84b", "exit-turn": "#c792ea" };
 const $ = (id) => document.getElementById(id);
 
@@ -91,18 +91,9 @@ function sizeCanvas(canvas) {
 
 export class Panels {
   constructor() {
-    this.joints = this.buildTable($("joints"), ["", "angle", "", "rad/s", "mode"], 6, (i) => `J${i + 1}`);
-    this.wheels = this.buildTable($("wheels"), ["", "speed", "rad/s", "N", ""], 6, (i) => `w${i + 1}`);
-    this.commands = ACTUATORS.map((name) => {
-      const box = $("commands");
-      const label = document.createElement("span");
-      label.textContent = name;
-      const m = meter();
-      const value = document.createElement("b");
-      value.textContent = "0.00";
-      box.append(label, m.el, value);
-      return { label, m, value };
-    });
+    this.joints = [];
+    this.wheels = [];
+    this.commands = [];
     this.contrast = true;
     for (const b of $("depth-looks").children) {
       b.addEventListener("click", () => {
@@ -115,7 +106,28 @@ export class Panels {
     this.reset();
   }
 
-  buildTable(table, headers, n, name) {
+  /** Builds the joint and wheel tables and the command bars for the scene's `actuators`. */
+  buildActuators(actuators) {
+    const joints = actuators.filter((a) => a.kind === "joint");
+    const wheels = actuators.filter((a) => a.kind === "wheel");
+    this.joints = this.buildTable($("joints"), ["", "angle", "", "rad/s", "mode"], joints, "span");
+    this.wheels = this.buildTable($("wheels"), ["", "speed", "rad/s", "N", ""], wheels, "i");
+    const box = $("commands");
+    box.replaceChildren();
+    this.commands = actuators.map((a) => {
+      const label = document.createElement("span");
+      label.textContent = a.name;
+      const m = meter();
+      const value = document.createElement("b");
+      value.textContent = "0.00";
+      box.append(label, m.el, value);
+      return { label, m, value };
+    });
+  }
+
+  /** One row per actuator in `actuators` (its name, a meter, three cells, a `tag` element in the last). */
+  buildTable(table, headers, actuators, tag) {
+    table.replaceChildren();
     const head = document.createElement("tr");
     for (const h of headers) {
       const th = document.createElement("th");
@@ -123,16 +135,16 @@ export class Panels {
       head.append(th);
     }
     table.append(head);
-    return Array.from({ length: n }, (_, i) => {
+    return actuators.map((actuator) => {
       const row = document.createElement("tr");
-      cell(row).textContent = name(i);
+      cell(row).textContent = actuator.name;
       const m = meter();
       cell(row).append(m.el);
       const cells = [cell(row, "num"), cell(row, "num"), cell(row)];
-      const tag = document.createElement(name(i).startsWith("J") ? "span" : "i");
-      cells[2].append(tag);
+      const el = document.createElement(tag);
+      cells[2].append(el);
       table.append(row);
-      return { m, cells, tag };
+      return { actuator, m, cells, tag: el };
     });
   }
 
@@ -162,6 +174,8 @@ export class Panels {
     $("depth-meta").textContent = d ? `${d.width}×${d.height}, ${d.fov_deg}°` : "not rendered";
     $("depth-range").textContent = d ? `${d.max_range_m} m` : "far";
     this.networkLength = scene.network_length_m;
+    this.contactN = scene.contact_threshold_n;
+    this.buildActuators(scene.actuators);
   }
 
   /** Takes every frame: the skill timeline and the reward history see them all. */
@@ -192,9 +206,9 @@ export class Panels {
     $("sim-time").textContent = formatSeconds(f.sim_time_s);
     $("wall-time").textContent = formatSeconds((performance.now() - this.wallStart) / 1000);
     $("steps").textContent = String(f.steps);
-    $("controller-name").textContent = f.controller;
+    $("controller-name").textContent = controllerLabel(f.controller);
     $("inputs").textContent = String(f.inputs);
-    $("end-reason").textContent = f.end_reason || "—";
+    $("end-reason").textContent = endReasonLabel(f.end_reason, f.end_detail);
 
     const total = f.network_length_m;
     $("progress").textContent = `${fmt(f.progress_m)} / ${fmt(total)} m`;
@@ -206,9 +220,9 @@ export class Panels {
 
     f.joints.forEach((angle, i) => {
       const row = this.joints[i];
-      const deg = (angle * 180) / Math.PI;
-      row.m.set(deg / JOINT_RANGE_DEG[i]);
-      row.cells[0].textContent = `${deg.toFixed(1)}°`;
+      if (!row) return;
+      row.m.set(positionAction(row.actuator.range_rad, angle));
+      row.cells[0].textContent = `${((angle * 180) / Math.PI).toFixed(1)}°`;
       row.cells[1].textContent = fmt(f.joint_speeds[i]);
       const mode = f.modes[6 + i];
       row.tag.className = `mode ${mode === "position" ? "position" : "velocity"}`;
@@ -216,10 +230,11 @@ export class Panels {
     });
     f.wheel_speeds.forEach((speed, i) => {
       const row = this.wheels[i];
-      row.m.set(speed / WHEEL_MAX_RAD_S);
+      if (!row) return;
+      row.m.set(speed / row.actuator.max_speed_rad_s);
       row.cells[0].textContent = fmt(speed);
       row.cells[1].textContent = fmt(f.wheel_forces_n[i], 1);
-      const on = f.wheel_forces_n[i] > 0.2;
+      const on = f.wheel_forces_n[i] > this.contactN;
       row.tag.className = `contact${on ? " on" : ""}`;
       row.tag.title = on ? "on the wall" : "free";
     });
@@ -236,6 +251,7 @@ export class Panels {
   showCommand(action, group = []) {
     action.forEach((v, i) => {
       const c = this.commands[i];
+      if (!c) return;
       c.m.set(v);
       c.value.textContent = v.toFixed(2);
       c.label.style.color = group.includes(i) ? "var(--text)" : "";

@@ -2,17 +2,10 @@
 // plot of distance per controller, the CSV download, and the trials with their recordings.
 
 import { api, showError } from "./api.js";
+import { controllerKey, controllerLabel as label, endReasonLabel, isHuman } from "./vocab.js";
 
 const $ = (id) => document.getElementById(id);
 const SVG = "http://www.w3.org/2000/svg";
-
-const isHuman = (controller) => controller === "human" || controller.startsWith("human-master:");
-
-function label(controller) {
-  return controller.startsWith("human-master:")
-    ? `human master over ${controller.slice("human-master:".length)}`
-    : controller;
-}
 
 function el(tag, attrs = {}, text = "") {
   const e = document.createElement(tag);
@@ -41,7 +34,7 @@ function table(scenario) {
   }
   t.append(head);
   for (const c of scenario.controllers) {
-    const row = el("tr", { class: isHuman(c.controller) ? "human" : "agent", "data-controller": c.controller });
+    const row = el("tr", { class: isHuman(c.controller) ? "human" : "agent", "data-controller": controllerKey(c.controller) });
     const name = el("td", {}, label(c.controller));
     name.append(kindChip(c.controller));
     row.append(name);
@@ -160,7 +153,7 @@ async function loadTrials() {
     row.append(ctl);
     row.append(el("td", {}, tr.mode));
     row.append(el("td", { class: "num" }, tr.distance_m.toFixed(2)));
-    row.append(el("td", { class: tr.success ? "success" : "failure" }, tr.success ? "success" : tr.end_reason));
+    row.append(el("td", { class: tr.success ? "success" : "failure" }, tr.success ? "success" : endReasonLabel(tr.end_reason, tr.end_detail)));
     row.append(el("td", { class: "num" }, tr.sim_s.toFixed(1)));
     row.append(el("td", { class: "num" }, tr.wall_s.toFixed(1)));
     row.append(el("td", { class: "num" }, String(tr.inputs)));

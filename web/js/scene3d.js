@@ -28,9 +28,6 @@ const MAX_FPS_SOFTWARE = 15;
 /** Canvas pixels per CSS pixel with software WebGL: fewer pixels to fill and composite. */
 const SOFTWARE_PIXEL_RATIO = 0.75;
 
-/** Normal force above which a wheel counts as on the wall (N). */
-const CONTACT_N = 0.2;
-
 /** The centerline as a curve parametrised by arclength. */
 class Polyline extends THREE.Curve {
   constructor(points) {
@@ -158,6 +155,7 @@ export class View3D {
     this.scene.add(this.world);
     this.robot = this.buildRobot(msg);
     this.scene.add(this.robot.group);
+    this.contactN = msg.contact_threshold_n;
     this.setLook(this.look);
     this.placed = false;
     this.dirty = true;
@@ -335,7 +333,7 @@ export class View3D {
     f.wheels.forEach((pose, i) => {
       const w = this.robot.wheels[i];
       place(w.tire, pose);
-      const contact = f.wheel_forces_n[i] > CONTACT_N;
+      const contact = f.wheel_forces_n[i] > this.contactN;
       w.tire.material.color.setHex(contact ? COLORS.wheelContact : COLORS.wheelFree);
       w.halo.visible = f.clamped[i < 3 ? 0 : 1];
     });

@@ -4,12 +4,8 @@
 // the right stick drive the selected actuator group: a V (both joints together to close or
 // open it, the difference to bend it), J3 or the camera joint J6. A joint in velocity mode
 // gets the stick as its speed; a joint in position mode keeps a set-point that the stick
-// moves, so it holds where it was steered to.
-
-export const ACTUATORS = ["w1", "w2", "w3", "w4", "w5", "w6", "J1", "J2", "J3", "J4", "J5", "J6"];
-
-/** Joint ranges (rad) for position mode: −1..1 spans ±range (docs/observation.md). */
-const JOINT_RANGE = [110, 110, 180, 110, 110, 90].map((d) => (d * Math.PI) / 180);
+// moves, so it holds where it was steered to. The joints' ranges come from the session's scene
+// (server/PROTOCOL.md): no action is computed before it.
 
 export const GROUPS = [
   { id: "front", label: "Front V", joints: [6, 7], key: "1" },
@@ -66,6 +62,16 @@ const clamp1 = (x) => Math.max(-1, Math.min(1, x));
 const dead = (x) => (Math.abs(x) < DEAD_ZONE ? 0 : (x - Math.sign(x) * DEAD_ZONE) / (1 - DEAD_ZONE));
 const strongest = (a, b) => (Math.abs(a) >= Math.abs(b) ? a : b);
 
+/**
+ * The position-mode action in [-1, 1] that asks for angle `q` (rad) of a joint whose scene
+ * range is `[min, max]`: −1 asks for `min`, 1 for `max`.
+ */
+export function positionAction([min, max], q) {
+  const mid = 0.5 * (min + max);
+  const half = 0.5 * (max - min);
+  return clamp1((q - mid) / half);
+}
+
 export class Teleop {
   /** `hooks` may have `change()` (group or wheel set changed), `skill(id)`, `command(name)`. */
   constructor(hooks = {}) {
@@ -79,6 +85,7 @@ export class Teleop {
     this.padName = null;
     this.action = new Array(12).fill(0);
     this.active = false;
+    this.ranges = null;
     window.addEventListener("keydown", (e) => this.keydown(e));
     window.addEventListener("keyup", (e) => this.keys.delete(e.code));
     window.addEventListener("blur", () => this.keys.clear());
@@ -115,9 +122,20 @@ export class Teleop {
     if (commands[code] && this.hooks.command) this.hooks.command(commands[code]);
   }
 
+  /** Takes the joints' position ranges from a `scene` message (its `actuators`, in action order). */
+  setScene(scene) {
+    this.ranges = scene.actuators.map((a) => a.range_rad);
+    this.unprime();
+  }
+
+  /** The position-mode action of actuator `i` (a joint) for its frame angle. */
+  jointAction(frame, i) {
+    return positionAction(this.ranges[i], frame.joints[i - 6]);
+  }
+
   /** Starts from the robot's pose: position set-points where the joints are now. */
   prime(frame) {
-    for (let k = 0; k < 6; k++) this.targets[6 + k] = clamp1(frame.joints[k] / JOINT_RANGE[k]);
+    for (let i = 6; i < 12; i++) this.targets[i] = this.jointAction(frame, i);
     this.primed = true;
   }
 
@@ -144,8 +162,12 @@ export class Teleop {
     return { drive: -ax(1), a: -ax(3), b: ax(2), brake: pressed[3] };
   }
 
-  /** The action to send now, given the latest frame's control modes and `dt` seconds since the last one. */
+  /**
+   * The action to send now, given the latest frame's control modes and `dt` seconds since the
+   * last one; null before the scene.
+   */
   compute(frame, dt) {
+    if (!this.ranges) return null;
     if (!this.primed && frame) this.prime(frame);
     const k = this.keys;
     const key = (pos, neg) => (k.has(pos) ? 1 : 0) - (k.has(neg) ? 1 : 0);
@@ -179,7 +201,7 @@ export class Teleop {
         out[i] = this.targets[i];
       } else {
         out[i] = input[i];
-        if (frame) this.targets[i] = clamp1(frame.joints[i - 6] / JOINT_RANGE[i - 6]);
+        if (frame) this.targets[i] = this.jointAction(frame, i);
       }
     }
     this.action = out.map((v) => Math.round(v * 1000) / 1000);

@@ -134,19 +134,19 @@ impl ModelCard {
             path: path.to_path_buf(),
             source,
         })?;
-        let card_error = |message: String| OnnxError::Card {
+        let card_error = |problem: CardError| OnnxError::Card {
             path: path.to_path_buf(),
-            message,
+            problem,
         };
         let card: ModelCard =
-            serde_json::from_str(&text).map_err(|e| card_error(format!("invalid JSON: {e}")))?;
+            serde_json::from_str(&text).map_err(|e| card_error(CardError::Json(e)))?;
         card.validate().map_err(card_error)?;
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
         if card.name != stem {
-            return Err(card_error(format!(
-                "`name` is `{}` but the file is named `{stem}.json`; they must agree",
-                card.name
-            )));
+            return Err(card_error(CardError::NameMismatch {
+                name: card.name.clone(),
+                stem: stem.to_string(),
+            }));
         }
         Ok(card)
     }
@@ -183,35 +183,23 @@ impl ModelCard {
     }
 
     /// Checks the fields against each other and the observation layout; names the bad field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), CardError> {
         if self.name.trim().is_empty() {
-            return Err("`name` is empty".into());
+            return Err(CardError::EmptyName);
         }
         match (self.role, self.skill) {
-            (Role::Skill, None) => {
-                return Err(
-                    "role `skill` needs a `skill` field (clamp-drive, enter-turn or exit-turn)"
-                        .into(),
-                )
-            }
+            (Role::Skill, None) => return Err(CardError::SkillMissing),
             (Role::Flat | Role::Master, Some(_)) => {
-                return Err(format!(
-                    "`skill` is only for role `skill`, this card has role `{}`",
-                    self.role
-                ))
+                return Err(CardError::SkillNotAllowed { role: self.role })
             }
             _ => {}
         }
         match (self.state_set, self.depth) {
-            (StateSet::Kinematic, Some(_)) => {
-                return Err("`depth` is only for the visual state set".into())
-            }
+            (StateSet::Kinematic, Some(_)) => return Err(CardError::DepthNotAllowed),
             (StateSet::Visual, Some(d)) => {
-                for (field, v) in [("width", d.width), ("height", d.height)] {
-                    if v == 0 || v > MAX_IMAGE_SIDE {
-                        return Err(format!(
-                            "`depth.{field}` is {v}, it must be between 1 and {MAX_IMAGE_SIDE}"
-                        ));
+                for (side, value) in [("width", d.width), ("height", d.height)] {
+                    if value == 0 || value > MAX_IMAGE_SIDE {
+                        return Err(CardError::DepthSide { side, value });
                     }
                 }
             }
@@ -219,47 +207,122 @@ impl ModelCard {
         }
         let want = self.expected_obs_len();
         if self.obs_len != want {
-            let why = match self.depth_size() {
-                None => format!("the kinematic state set has {KINEMATIC_LEN} values"),
-                Some(d) => format!(
-                    "the visual state set with a {}×{} depth image has {KINEMATIC_LEN} + {} = {want} values",
-                    d.width,
-                    d.height,
-                    d.pixels()
-                ),
-            };
-            return Err(format!("`obs_len` is {} but {why}", self.obs_len));
+            return Err(CardError::ObsLen {
+                obs_len: self.obs_len,
+                depth: self.depth_size(),
+                want,
+            });
         }
         if self.training.command.trim().is_empty() {
-            return Err("`training.command` is empty".into());
+            return Err(CardError::EmptyCommand);
         }
         if let Some(skills) = &self.skills {
             if self.role != Role::Master {
-                return Err(format!(
-                    "`skills` is only for role `master`, this card has role `{}`",
-                    self.role
-                ));
+                return Err(CardError::SkillsNotAllowed { role: self.role });
             }
-            for key in skills.keys() {
-                if Skill::from_name(key).is_none() {
-                    return Err(format!(
-                        "`skills` has an unknown skill `{key}` (clamp-drive, enter-turn, exit-turn)"
-                    ));
-                }
+            if let Some(key) = skills.keys().find(|k| Skill::from_name(k).is_none()) {
+                return Err(CardError::UnknownSkill { key: key.clone() });
             }
             for skill in Skill::ALL {
                 match skills.get(skill.name()) {
-                    None => {
-                        return Err(format!("`skills` does not say where `{skill}` comes from"))
-                    }
+                    None => return Err(CardError::SkillSourceMissing { skill }),
                     Some(v) if v.trim().is_empty() => {
-                        return Err(format!("`skills.{skill}` is empty"))
+                        return Err(CardError::SkillSourceEmpty { skill })
                     }
                     Some(_) => {}
                 }
             }
         }
         Ok(())
+    }
+}
+
+/// Why a model card is refused; each message names the field.
+#[derive(Debug, thiserror::Error)]
+pub enum CardError {
+    /// The file is not a card in JSON.
+    #[error("invalid JSON: {0}")]
+    Json(#[from] serde_json::Error),
+    /// `name` is blank.
+    #[error("`name` is empty")]
+    EmptyName,
+    /// `name` differs from the file's stem.
+    #[error("`name` is `{name}` but the file is named `{stem}.json`; they must agree")]
+    NameMismatch {
+        /// The card's `name`.
+        name: String,
+        /// The file's stem.
+        stem: String,
+    },
+    /// A `skill` card does not say which skill.
+    #[error("role `skill` needs a `skill` field (clamp-drive, enter-turn or exit-turn)")]
+    SkillMissing,
+    /// A card of another role has a `skill` field.
+    #[error("`skill` is only for role `skill`, this card has role `{role}`")]
+    SkillNotAllowed {
+        /// The card's role.
+        role: Role,
+    },
+    /// A kinematic card has a `depth` field.
+    #[error("`depth` is only for the visual state set")]
+    DepthNotAllowed,
+    /// A depth image side is zero or too large.
+    #[error("`depth.{side}` is {value}, it must be between 1 and {MAX_IMAGE_SIDE}")]
+    DepthSide {
+        /// `width` or `height`.
+        side: &'static str,
+        /// The size given.
+        value: usize,
+    },
+    /// `obs_len` does not match the state set and depth size.
+    #[error("`obs_len` is {obs_len} but {}", obs_len_reason(*depth, *want))]
+    ObsLen {
+        /// The card's `obs_len`.
+        obs_len: usize,
+        /// The depth image size of a visual card.
+        depth: Option<DepthSize>,
+        /// The length the state set gives.
+        want: usize,
+    },
+    /// `training.command` is blank.
+    #[error("`training.command` is empty")]
+    EmptyCommand,
+    /// A card of another role has a `skills` map.
+    #[error("`skills` is only for role `master`, this card has role `{role}`")]
+    SkillsNotAllowed {
+        /// The card's role.
+        role: Role,
+    },
+    /// The `skills` map names an unknown skill.
+    #[error("`skills` has an unknown skill `{key}` (clamp-drive, enter-turn, exit-turn)")]
+    UnknownSkill {
+        /// The key given.
+        key: String,
+    },
+    /// The `skills` map leaves a skill out.
+    #[error("`skills` does not say where `{skill}` comes from")]
+    SkillSourceMissing {
+        /// The skill left out.
+        skill: Skill,
+    },
+    /// The `skills` map gives a skill a blank source.
+    #[error("`skills.{skill}` is empty")]
+    SkillSourceEmpty {
+        /// The skill.
+        skill: Skill,
+    },
+}
+
+/// Why the observation has `want` values: the state set, and the depth image of a visual one.
+fn obs_len_reason(depth: Option<DepthSize>, want: usize) -> String {
+    match depth {
+        None => format!("the kinematic state set has {KINEMATIC_LEN} values"),
+        Some(d) => format!(
+            "the visual state set with a {}×{} depth image has {KINEMATIC_LEN} + {} = {want} values",
+            d.width,
+            d.height,
+            d.pixels()
+        ),
     }
 }
 

@@ -33,9 +33,130 @@ pub fn outputs_for(role: Role) -> &'static [(&'static str, usize)] {
     }
 }
 
-/// `[batch, width]` as the contract writes it.
-fn wanted(width: usize) -> String {
-    format!("[batch, {width}]")
+/// How a model's graph breaks the contract; each message names the input or output and what
+/// the contract wants.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ContractError {
+    /// An input or output declares no tensor type.
+    #[error("{kind} `{name}` declares no tensor type, the contract wants f32 [batch, {width}]")]
+    NoTensorType {
+        /// `input` or `output`.
+        kind: &'static str,
+        /// Its name.
+        name: String,
+        /// The width the contract wants.
+        width: usize,
+    },
+    /// A declared element type is not f32.
+    #[error("{kind} `{name}` has element type {elem_type}, the contract wants float (f32)")]
+    ElementType {
+        /// `input` or `output`.
+        kind: &'static str,
+        /// Its name.
+        name: String,
+        /// The declared type's name.
+        elem_type: String,
+    },
+    /// An input declares no shape.
+    #[error("{kind} `{name}` declares no shape, the contract wants [batch, {width}]")]
+    NoShape {
+        /// `input` or `output`.
+        kind: &'static str,
+        /// Its name.
+        name: String,
+        /// The width the contract wants.
+        width: usize,
+    },
+    /// A declared or inferred shape is not `[batch, width]`.
+    #[error(
+        "{kind} `{name}` has shape [{}], the contract wants [batch, {width}]",
+        dims.join(", ")
+    )]
+    Shape {
+        /// `input` or `output`.
+        kind: &'static str,
+        /// Its name.
+        name: String,
+        /// The dimensions it has (numbers, symbols or `?`).
+        dims: Vec<String>,
+        /// The width the contract wants.
+        width: usize,
+    },
+    /// The one input is not called `obs`.
+    #[error("input is named `{name}`, the contract wants one input `{OBS_INPUT}`")]
+    InputName {
+        /// The input's name.
+        name: String,
+    },
+    /// The graph has no input or several.
+    #[error(
+        "has {} inputs ({}), the contract wants one input `{OBS_INPUT}` [batch, {width}]",
+        inputs.len(),
+        listed(inputs)
+    )]
+    InputCount {
+        /// The inputs' names.
+        inputs: Vec<String>,
+        /// The observation length the card gives.
+        width: usize,
+    },
+    /// A listed output is produced by nothing.
+    #[error("output `{name}` is listed but no node produces it")]
+    Unproduced {
+        /// The output's name.
+        name: String,
+    },
+    /// An output the role needs is not among the graph's outputs.
+    #[error(
+        "output `{name}` is missing (the model has outputs {}); role `{role}` wants {}",
+        listed(outputs),
+        role_outputs(*role)
+    )]
+    MissingOutput {
+        /// The output the role needs.
+        name: &'static str,
+        /// The outputs the graph has.
+        outputs: Vec<String>,
+        /// The card's role.
+        role: Role,
+    },
+    /// The graph reads values that no node, initialiser or input produces.
+    #[error("the graph reads values nothing produces: {}", names.join(", "))]
+    Unresolved {
+        /// The unresolved value names.
+        names: Vec<String>,
+    },
+    /// tract's parsed graph has no outlet of that name.
+    #[error("output `{name}` is missing")]
+    NoOutlet {
+        /// The output the role needs.
+        name: &'static str,
+    },
+    /// tract could not tell an output's type.
+    #[error("output `{name}`: {message}")]
+    OutputFact {
+        /// The output's name.
+        name: &'static str,
+        /// tract's reason.
+        message: String,
+    },
+    /// An inferred output is not f32.
+    #[error("output `{name}` has element type {datum_type:?}, the contract wants f32")]
+    InferredType {
+        /// The output's name.
+        name: &'static str,
+        /// The type tract inferred.
+        datum_type: DatumType,
+    },
+}
+
+/// A role's outputs as the contract writes them: `` `mean` [batch, 12] and … ``.
+fn role_outputs(role: Role) -> String {
+    outputs_for(role)
+        .iter()
+        .map(|(n, w)| format!("`{n}` [batch, {w}]"))
+        .collect::<Vec<_>>()
+        .join(" and ")
 }
 
 /// A declared dimension: a number, a symbol, or `?` when left open.
@@ -63,34 +184,37 @@ fn type_name(elem_type: i32) -> String {
 /// Checks a declared `[batch, width]` value: f32 if typed, rank 2, width fixed, batch 1 or open.
 /// `required_shape` says whether a missing shape is an error (inputs) or fine (outputs).
 fn check_declared(
-    kind: &str,
+    kind: &'static str,
     v: &ValueInfoProto,
     width: usize,
     required_shape: bool,
-) -> Result<(), String> {
-    let name = &v.name;
+) -> Result<(), ContractError> {
+    let name = || v.name.clone();
     let Some(t) = tensor_type(v) else {
         return if required_shape {
-            Err(format!(
-                "{kind} `{name}` declares no tensor type, the contract wants f32 {}",
-                wanted(width)
-            ))
+            Err(ContractError::NoTensorType {
+                kind,
+                name: name(),
+                width,
+            })
         } else {
             Ok(())
         };
     };
     if t.elem_type != DataType::Undefined as i32 && t.elem_type != DataType::Float as i32 {
-        return Err(format!(
-            "{kind} `{name}` has element type {}, the contract wants float (f32)",
-            type_name(t.elem_type)
-        ));
+        return Err(ContractError::ElementType {
+            kind,
+            name: name(),
+            elem_type: type_name(t.elem_type),
+        });
     }
     let Some(shape) = &t.shape else {
         return if required_shape {
-            Err(format!(
-                "{kind} `{name}` declares no shape, the contract wants {}",
-                wanted(width)
-            ))
+            Err(ContractError::NoShape {
+                kind,
+                name: name(),
+                width,
+            })
         } else {
             Ok(())
         };
@@ -103,29 +227,35 @@ fn check_declared(
     if ok {
         Ok(())
     } else {
-        let text: Vec<String> = dims.iter().map(|d| dim_text(d)).collect();
-        Err(format!(
-            "{kind} `{name}` has shape [{}], the contract wants {}",
-            text.join(", "),
-            wanted(width)
-        ))
+        Err(ContractError::Shape {
+            kind,
+            name: name(),
+            dims: dims.iter().map(|d| dim_text(d)).collect(),
+            width,
+        })
     }
 }
 
-fn names(values: &[ValueInfoProto]) -> String {
-    if values.is_empty() {
+/// Backticked names joined by commas, or `none`.
+fn listed(names: &[String]) -> String {
+    if names.is_empty() {
         return "none".into();
     }
-    values
+    names
         .iter()
-        .map(|v| format!("`{}`", v.name))
+        .map(|n| format!("`{n}`"))
         .collect::<Vec<_>>()
         .join(", ")
 }
 
+/// The names of graph values.
+fn names(values: &[ValueInfoProto]) -> Vec<String> {
+    values.iter().map(|v| v.name.clone()).collect()
+}
+
 /// Checks the graph's declared interface: one input `obs` `[batch, obs_len]`, the role's
 /// outputs by name (and declared shape, if any), and that every listed output is produced.
-pub fn check_graph(graph: &GraphProto, role: Role, obs_len: usize) -> Result<(), String> {
+pub fn check_graph(graph: &GraphProto, role: Role, obs_len: usize) -> Result<(), ContractError> {
     let initialisers: HashSet<&str> = graph.initializer.iter().map(|t| t.name.as_str()).collect();
     let inputs: Vec<ValueInfoProto> = graph
         .input
@@ -136,18 +266,15 @@ pub fn check_graph(graph: &GraphProto, role: Role, obs_len: usize) -> Result<(),
     match inputs.as_slice() {
         [obs] if obs.name == OBS_INPUT => check_declared("input", obs, obs_len, true)?,
         [other] => {
-            return Err(format!(
-                "input is named `{}`, the contract wants one input `{OBS_INPUT}`",
-                other.name
-            ))
+            return Err(ContractError::InputName {
+                name: other.name.clone(),
+            })
         }
         _ => {
-            return Err(format!(
-                "has {} inputs ({}), the contract wants one input `{OBS_INPUT}` {}",
-                inputs.len(),
-                names(&inputs),
-                wanted(obs_len)
-            ))
+            return Err(ContractError::InputCount {
+                inputs: names(&inputs),
+                width: obs_len,
+            })
         }
     }
     let produced: HashSet<&str> = graph
@@ -162,24 +289,19 @@ pub fn check_graph(graph: &GraphProto, role: Role, obs_len: usize) -> Result<(),
         .iter()
         .find(|o| !produced.contains(o.name.as_str()))
     {
-        return Err(format!(
-            "output `{}` is listed but no node produces it",
-            o.name
-        ));
+        return Err(ContractError::Unproduced {
+            name: o.name.clone(),
+        });
     }
     for (name, width) in outputs_for(role) {
         match graph.output.iter().find(|o| o.name == *name) {
             Some(o) => check_declared("output", o, *width, false)?,
             None => {
-                let all: Vec<String> = outputs_for(role)
-                    .iter()
-                    .map(|(n, w)| format!("`{n}` {}", wanted(*w)))
-                    .collect();
-                return Err(format!(
-                    "output `{name}` is missing (the model has outputs {}); role `{role}` wants {}",
-                    names(&graph.output),
-                    all.join(" and ")
-                ));
+                return Err(ContractError::MissingOutput {
+                    name,
+                    outputs: names(&graph.output),
+                    role,
+                })
             }
         }
     }
@@ -188,24 +310,27 @@ pub fn check_graph(graph: &GraphProto, role: Role, obs_len: usize) -> Result<(),
 
 /// Checks the shapes tract inferred for a batch of one: each output is f32 `[1, width]`.
 /// The model's outputs must be the role's, in [`outputs_for`] order.
-pub fn check_typed(model: &TypedModel, role: Role) -> Result<(), String> {
+pub fn check_typed(model: &TypedModel, role: Role) -> Result<(), ContractError> {
     for (ix, (name, width)) in outputs_for(role).iter().enumerate() {
         let fact = model
             .output_fact(ix)
-            .map_err(|e| format!("output `{name}`: {e:#}"))?;
-        let dims: Vec<String> = fact.shape.iter().map(|d| d.to_string()).collect();
+            .map_err(|e| ContractError::OutputFact {
+                name,
+                message: format!("{e:#}"),
+            })?;
         if fact.shape.as_concrete() != Some(&[1, *width][..]) {
-            return Err(format!(
-                "output `{name}` has shape [{}], the contract wants {}",
-                dims.join(", "),
-                wanted(*width)
-            ));
+            return Err(ContractError::Shape {
+                kind: "output",
+                name: name.to_string(),
+                dims: fact.shape.iter().map(|d| d.to_string()).collect(),
+                width: *width,
+            });
         }
         if fact.datum_type != DatumType::F32 {
-            return Err(format!(
-                "output `{name}` has element type {:?}, the contract wants f32",
-                fact.datum_type
-            ));
+            return Err(ContractError::InferredType {
+                name,
+                datum_type: fact.datum_type,
+            });
         }
     }
     Ok(())

@@ -2,6 +2,9 @@
 
 use std::path::PathBuf;
 
+use super::card::CardError;
+use super::contract::ContractError;
+
 /// A card or model refused at load time; every message names the file and the problem.
 #[derive(Debug, thiserror::Error)]
 pub enum OnnxError {
@@ -14,12 +17,12 @@ pub enum OnnxError {
         source: std::io::Error,
     },
     /// A model card is malformed or breaks a rule of `policies/ONNX.md`.
-    #[error("card {}: {message}", path.display())]
+    #[error("card {}: {problem}", path.display())]
     Card {
         /// The card file.
         path: PathBuf,
         /// Which field is wrong and why.
-        message: String,
+        problem: CardError,
     },
     /// A card has no `.onnx` model beside it.
     #[error("card {}: no model file {} beside it", card.display(), model.display())]
@@ -46,29 +49,46 @@ pub enum OnnxError {
         path: PathBuf,
     },
     /// The model file is not a decodable ONNX protobuf.
-    #[error("model {}: not an ONNX model: {message}", path.display())]
+    #[error("model {}: not an ONNX model: {problem}", path.display())]
     Parse {
         /// The model file.
         path: PathBuf,
         /// The decoder's reason.
-        message: String,
+        problem: TractFailure,
+    },
+    /// The model file decodes but holds no graph.
+    #[error("model {}: not an ONNX model: the file holds no graph", path.display())]
+    NoGraph {
+        /// The model file.
+        path: PathBuf,
     },
     /// The model decodes but its inputs or outputs break the contract.
-    #[error("model {}: {message}", path.display())]
+    #[error("model {}: {problem}", path.display())]
     Contract {
         /// The model file.
         path: PathBuf,
         /// Which input or output is wrong and what the contract wants.
-        message: String,
+        problem: ContractError,
     },
     /// tract could not build, analyse or optimise the graph.
-    #[error("model {}: tract cannot {stage}: {message}", path.display())]
+    #[error("model {}: tract cannot {stage}: {failure}", path.display())]
     Tract {
         /// The model file.
         path: PathBuf,
         /// What tract was doing (`build the graph`, `infer shapes`, `optimise`).
         stage: &'static str,
         /// tract's reason.
-        message: String,
+        failure: TractFailure,
     },
+}
+
+/// A tract call that failed: its error (with the chain of causes) or its panic.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TractFailure {
+    /// tract returned an error.
+    #[error("{0}")]
+    Error(String),
+    /// tract panicked; a malformed file must be refused, never take the process down.
+    #[error("tract panicked: {0}")]
+    Panic(String),
 }

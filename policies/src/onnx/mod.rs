@@ -15,8 +15,8 @@ pub mod master;
 pub mod model;
 pub mod policy;
 
-#[cfg(test)]
-pub(crate) mod testing;
+#[cfg(any(test, feature = "test-support"))]
+pub mod testing;
 
 use std::path::{Path, PathBuf};
 
@@ -171,9 +171,12 @@ mod tests {
                 })
                 .unwrap();
             assert_eq!(cmd.skill, Some(Skill::EnterTurn));
-            assert_eq!(&cmd.action[3..6], &[0.0; 3], "the executor masks the skill");
-            env.set_control_modes(&cmd.modes);
-            obs = env.step(&cmd.action).obs;
+            assert_eq!(
+                &cmd.actuation.action[3..6],
+                &[0.0; 3],
+                "the executor masks the skill"
+            );
+            obs = env.step(&cmd.actuation).unwrap().obs;
         }
     }
 
@@ -206,7 +209,7 @@ mod tests {
             })
             .unwrap();
         let want = lin.apply(&obs);
-        for (a, w) in cmd.action.iter().zip(&want) {
+        for (a, w) in cmd.action().iter().zip(&want) {
             assert!((a - w.clamp(-1.0, 1.0)).abs() < 1e-4);
         }
         let lin80 = Linear::new(90, 12, 1);

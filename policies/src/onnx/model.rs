@@ -9,8 +9,8 @@ use tract_onnx::prelude::{
 };
 
 use super::card::{ModelCard, Role};
-use super::contract;
-use super::error::OnnxError;
+use super::contract::{self, ContractError};
+use super::error::{OnnxError, TractFailure};
 use crate::policy::PolicyError;
 use pirate_sim::env::StateSet;
 
@@ -35,19 +35,19 @@ impl std::fmt::Debug for OnnxModel {
     }
 }
 
-/// Runs a tract step, turning both its errors and its panics into a message: a malformed file
-/// must be refused, never take the process down.
-fn guarded<T>(f: impl FnOnce() -> TractResult<T>) -> Result<T, String> {
+/// Runs a tract step, turning both its errors and its panics into a [`TractFailure`]: a
+/// malformed file must be refused, never take the process down.
+fn guarded<T>(f: impl FnOnce() -> TractResult<T>) -> Result<T, TractFailure> {
     match catch_unwind(AssertUnwindSafe(f)) {
         Ok(Ok(v)) => Ok(v),
-        Ok(Err(e)) => Err(format!("{e:#}")),
+        Ok(Err(e)) => Err(TractFailure::Error(format!("{e:#}"))),
         Err(panic) => {
             let what = panic
                 .downcast_ref::<String>()
                 .map(String::as_str)
                 .or_else(|| panic.downcast_ref::<&str>().copied())
                 .unwrap_or("no message");
-            Err(format!("tract panicked: {what}"))
+            Err(TractFailure::Panic(what.to_string()))
         }
     }
 }
@@ -66,38 +66,36 @@ impl OnnxModel {
                 path: path.to_path_buf(),
             });
         }
-        let contract_error = |message: String| OnnxError::Contract {
+        let contract_error = |problem: ContractError| OnnxError::Contract {
             path: path.to_path_buf(),
-            message,
+            problem,
         };
         let tract_error = |stage: &'static str| {
-            move |message: String| OnnxError::Tract {
+            move |failure: TractFailure| OnnxError::Tract {
                 path: path.to_path_buf(),
                 stage,
-                message,
+                failure,
             }
         };
         let onnx = tract_onnx::onnx();
         let proto =
-            guarded(|| onnx.proto_model_for_read(&mut bytes.as_slice())).map_err(|message| {
+            guarded(|| onnx.proto_model_for_read(&mut bytes.as_slice())).map_err(|problem| {
                 OnnxError::Parse {
                     path: path.to_path_buf(),
-                    message,
+                    problem,
                 }
             })?;
-        let graph = proto.graph.as_ref().ok_or_else(|| OnnxError::Parse {
+        let graph = proto.graph.as_ref().ok_or_else(|| OnnxError::NoGraph {
             path: path.to_path_buf(),
-            message: "the file holds no graph".into(),
         })?;
         contract::check_graph(graph, card.role, card.obs_len).map_err(contract_error)?;
 
         let dir = path.parent().and_then(Path::to_str);
         let parsed = guarded(|| onnx.parse(&proto, dir)).map_err(tract_error("build the graph"))?;
         if !parsed.unresolved_inputs.is_empty() {
-            return Err(contract_error(format!(
-                "the graph reads values nothing produces: {}",
-                parsed.unresolved_inputs.join(", ")
-            )));
+            return Err(contract_error(ContractError::Unresolved {
+                names: parsed.unresolved_inputs.clone(),
+            }));
         }
         let outputs: Vec<OutletId> = contract::outputs_for(card.role)
             .iter()
@@ -106,7 +104,7 @@ impl OnnxModel {
                     .outlets_by_name
                     .get(*name)
                     .copied()
-                    .ok_or_else(|| contract_error(format!("output `{name}` is missing")))
+                    .ok_or_else(|| contract_error(ContractError::NoOutlet { name }))
             })
             .collect::<Result<_, _>>()?;
         let mut model = parsed.model;
@@ -197,8 +195,8 @@ impl OnnxModel {
         let input = Tensor::from_shape(&[1, self.obs_len], obs)
             .map_err(|e| self.model_error(format!("{e:#}")))?;
         let state = &mut self.state;
-        let values: TVec<_> =
-            guarded(|| state.run(tvec![input.into_tvalue()])).map_err(|e| self.model_error(e))?;
+        let values: TVec<_> = guarded(|| state.run(tvec![input.into_tvalue()]))
+            .map_err(|e| self.model_error(e.to_string()))?;
         let wanted = contract::outputs_for(self.role);
         if values.len() != wanted.len() {
             return Err(self.model_error(format!(

@@ -122,10 +122,10 @@ mod tests {
             want.iter().any(|v| v.abs() > 1.0),
             "the test should exercise clamping"
         );
-        for (a, w) in cmd.action.iter().zip(&want) {
+        for (a, w) in cmd.action().iter().zip(&want) {
             assert!((a - w.clamp(-1.0, 1.0)).abs() < 1e-4, "{a} vs {w}");
         }
-        assert_eq!(cmd.modes, DEFAULT_MODES);
+        assert_eq!(cmd.actuation.modes, DEFAULT_MODES);
         assert_eq!(cmd.skill, None);
         // A visual observation starts with the kinematic values: the model reads that prefix.
         let mut visual = obs.clone();
@@ -136,7 +136,7 @@ mod tests {
                 env: &env,
             })
             .unwrap();
-        assert_eq!(from_visual.action, cmd.action);
+        assert_eq!(from_visual.actuation, cmd.actuation);
         let err = policy
             .act(&Context {
                 obs: &[0.0; 50],
@@ -206,7 +206,7 @@ mod tests {
         let run = |p: &mut OnnxPolicy, seed| {
             p.reset(seed);
             (0..50)
-                .flat_map(|_| p.act(&ctx).unwrap().action)
+                .flat_map(|_| p.act(&ctx).unwrap().actuation.action)
                 .collect::<Vec<f32>>()
         };
         let (xa, xb, xc) = (run(&mut a, 5), run(&mut b, 5), run(&mut b, 6));

@@ -51,11 +51,7 @@ impl Policy for ClampDrive {
         a[9] = clamp_speed(q[3], inner_hold);
         a[10] = clamp_speed(q[4], outer_hold);
         a[11] = j.camera(0.0);
-        Ok(Command {
-            action: a,
-            modes: Skill::ClampDrive.modes(),
-            skill: Some(Skill::ClampDrive),
-        })
+        Ok(Command::of_skill(Skill::ClampDrive, &a))
     }
 
     fn done(&self, ctx: &Context) -> bool {

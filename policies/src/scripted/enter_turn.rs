@@ -125,11 +125,7 @@ impl Policy for EnterTurn {
             a[..3].fill(1.0);
         }
         self.state = Some(st);
-        Ok(Command {
-            action: a,
-            modes: Skill::EnterTurn.modes(),
-            skill: Some(Skill::EnterTurn),
-        })
+        Ok(Command::of_skill(Skill::EnterTurn, &a))
     }
 
     fn done(&self, ctx: &Context) -> bool {

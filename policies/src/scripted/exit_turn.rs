@@ -108,11 +108,7 @@ impl Policy for ExitTurn {
             a[3..6].fill(1.0);
         }
         self.state = Some(st);
-        Ok(Command {
-            action: a,
-            modes: Skill::ExitTurn.modes(),
-            skill: Some(Skill::ExitTurn),
-        })
+        Ok(Command::of_skill(Skill::ExitTurn, &a))
     }
 
     fn done(&self, ctx: &Context) -> bool {

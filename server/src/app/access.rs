@@ -4,6 +4,17 @@
 use axum::http::HeaderMap;
 use std::net::SocketAddr;
 
+/// A server that would be open to the network without a token.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "binding to {addr} (not loopback) requires --token: without one anybody on the network \
+     could drive the robot"
+)]
+pub struct NeedsToken {
+    /// The address asked for.
+    pub addr: SocketAddr,
+}
+
 /// The server's access policy.
 #[derive(Clone, Debug)]
 pub struct Access {
@@ -13,14 +24,11 @@ pub struct Access {
 
 impl Access {
     /// The policy for a server bound to `addr`; a non-loopback address needs a token.
-    pub fn new(addr: SocketAddr, token: Option<String>) -> Result<Self, String> {
+    pub fn new(addr: SocketAddr, token: Option<String>) -> Result<Self, NeedsToken> {
         let token = token.filter(|t| !t.is_empty());
         let loopback = addr.ip().is_loopback();
         if !loopback && token.is_none() {
-            return Err(format!(
-                "binding to {addr} (not loopback) requires --token: without one anybody on the \
-                 network could drive the robot"
-            ));
+            return Err(NeedsToken { addr });
         }
         Ok(Self {
             open: loopback && token.is_none(),
@@ -69,7 +77,7 @@ mod tests {
         assert!(Access::new(lo, None)
             .unwrap()
             .allows(&HeaderMap::new(), None));
-        let err = Access::new(any, None).unwrap_err();
+        let err = Access::new(any, None).unwrap_err().to_string();
         assert!(err.contains("requires --token"), "{err}");
         let a = Access::new(any, Some("s3cret".into())).unwrap();
         assert!(!a.allows(&HeaderMap::new(), None));

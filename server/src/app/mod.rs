@@ -2,8 +2,13 @@
 //! background task that ends idle sessions.
 
 pub mod access;
+pub mod auth;
+pub mod error;
 pub mod routes;
 pub mod ws;
+
+pub use auth::Authorized;
+pub use error::AppError;
 
 use crate::protocol::MAX_BODY_BYTES;
 use crate::session::{ManagerConfig, SessionManager};
@@ -87,7 +92,7 @@ pub struct Running {
 
 /// Opens the database, binds the address and starts serving on the current runtime.
 pub async fn start(config: ServerConfig) -> anyhow::Result<Running> {
-    let access = Access::new(config.addr, config.token.clone()).map_err(anyhow::Error::msg)?;
+    let access = Access::new(config.addr, config.token.clone())?;
     let db_path = config.db.clone();
     let db = tokio::task::spawn_blocking(move || StudyDb::open(&db_path)).await??;
     let db = Arc::new(db);

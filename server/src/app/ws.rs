@@ -2,23 +2,18 @@
 //! frame rate (slow viewers skip frames, nothing queues), events, and validated commands from
 //! the viewer holding control.
 
-use super::routes::TokenQuery;
-use super::AppState;
-use crate::protocol::{parse_client_message, ClientMessage, EventKind, ServerMessage};
+use super::{AppError, AppState, Authorized};
+use crate::protocol::{parse_client_message, ClientMessage, ErrorCode, EventKind, ServerMessage};
 use crate::session::{Session, SessionCommand};
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
-use axum::extract::{Path, Query, State};
-use axum::http::HeaderMap;
+use axum::extract::{Path, State};
+use axum::http::{HeaderMap, Uri};
 use axum::response::Response;
 use futures_util::{SinkExt, StreamExt};
-use pirate_policies::skill::Skill;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::mpsc;
-
-/// The error code of a message the session does not take from this viewer.
-const NOT_IN_CONTROL: &str = "not_in_control";
 
 /// Largest WebSocket message the transport accepts at all (bytes); anything over the
 /// protocol's own limit but under this gets an error reply, anything over this closes the
@@ -30,17 +25,19 @@ pub async fn upgrade(
     State(st): State<AppState>,
     Path(id): Path<String>,
     headers: HeaderMap,
-    Query(q): Query<TokenQuery>,
+    uri: Uri,
     ws: WebSocketUpgrade,
-) -> Response {
-    let Some(session) = st.manager.get(&id) else {
-        return super::routes::no_session(&id);
-    };
-    let authorized = st.access.allows(&headers, q.token.as_deref());
+) -> Result<Response, AppError> {
+    let session = st
+        .manager
+        .get(&id)
+        .ok_or_else(|| AppError::no_session(&id))?;
+    let authorized = Authorized::allows(&headers, &uri, &st);
     let viewer = st.manager.viewer_id();
-    ws.max_message_size(TRANSPORT_LIMIT)
+    Ok(ws
+        .max_message_size(TRANSPORT_LIMIT)
         .max_frame_size(TRANSPORT_LIMIT)
-        .on_upgrade(move |socket| view(socket, session, viewer, authorized))
+        .on_upgrade(move |socket| view(socket, session, viewer, authorized)))
 }
 
 fn to_text(msg: &ServerMessage) -> Message {
@@ -51,9 +48,9 @@ fn to_text(msg: &ServerMessage) -> Message {
     )
 }
 
-fn error_msg(code: &str, message: impl Into<String>) -> ServerMessage {
+fn error_msg(code: ErrorCode, message: impl Into<String>) -> ServerMessage {
     ServerMessage::Error {
-        code: code.to_string(),
+        code,
         message: message.into(),
     }
 }
@@ -126,7 +123,7 @@ async fn view(socket: WebSocket, session: Arc<Session>, viewer: u64, authorized:
                 let reply = match msg {
                     Message::Text(text) => handle(&session, viewer, authorized, text.as_str()),
                     Message::Binary(_) => Some(error_msg(
-                        "bad_json",
+                        ErrorCode::BadJson,
                         "binary messages are not accepted: send JSON text",
                     )),
                     Message::Close(_) => break,
@@ -161,7 +158,7 @@ fn handle(session: &Session, viewer: u64, authorized: bool, text: &str) -> Optio
             None
         } else {
             Some(error_msg(
-                NOT_IN_CONTROL,
+                ErrorCode::NotInControl,
                 "send {\"type\":\"take_control\"} first: only the viewer holding control may drive",
             ))
         }
@@ -170,7 +167,7 @@ fn handle(session: &Session, viewer: u64, authorized: bool, text: &str) -> Optio
         if session.send(cmd) {
             None
         } else {
-            Some(error_msg(NOT_IN_CONTROL, "the session has ended"))
+            Some(error_msg(ErrorCode::NotInControl, "the session has ended"))
         }
     };
     match msg {
@@ -197,10 +194,10 @@ fn handle(session: &Session, viewer: u64, authorized: bool, text: &str) -> Optio
         ClientMessage::Action { action } => {
             if !session.takes_actions {
                 return Some(error_msg(
-                    NOT_IN_CONTROL,
+                    ErrorCode::NotInControl,
                     format!(
                         "this session is driven by `{}`: it takes no actions",
-                        session.spec.controller
+                        session.controller()
                     ),
                 ));
             }
@@ -209,13 +206,10 @@ fn handle(session: &Session, viewer: u64, authorized: bool, text: &str) -> Optio
         ClientMessage::Skill { skill } => {
             if !session.takes_skills {
                 return Some(error_msg(
-                    NOT_IN_CONTROL,
+                    ErrorCode::NotInControl,
                     "this session has no human master: it takes no skill choices",
                 ));
             }
-            let Some(skill) = Skill::from_name(&skill) else {
-                return Some(error_msg("bad_skill", format!("unknown skill `{skill}`")));
-            };
             needs_control().or_else(|| forward(SessionCommand::Skill(skill)))
         }
         ClientMessage::Control { command } => {

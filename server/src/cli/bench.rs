@@ -1,6 +1,6 @@
 //! `pirate bench`: single-thread throughput of the physics, the environment and the camera.
 
-use pirate_sim::env::{Env, EnvConfig, StateSet};
+use pirate_sim::env::{Actuation, Env, EnvConfig, StateSet};
 use pirate_sim::scenario;
 use pirate_sim::sensors::{DepthCamera, DepthCameraConfig, DepthScene};
 use std::time::Instant;
@@ -31,7 +31,7 @@ fn env_rate(set: StateSet, steps: u32) -> anyhow::Result<(f64, f64)> {
     env.reset(0);
     let t = Instant::now();
     for _ in 0..steps {
-        env.step(&DRIVE);
+        env.step(&Actuation::flat(DRIVE))?;
     }
     let rate = steps as f64 / t.elapsed().as_secs_f64();
     Ok((rate, rate * substeps))

@@ -44,7 +44,9 @@ struct Timing {
 pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     let sc = scenario::find(&args.scenario)
         .with_context(|| format!("cannot evaluate on scenario `{}`", args.scenario))?;
-    registry::agent(&args.agent).with_context(|| format!("cannot evaluate `{}`", args.agent))?;
+    registry::Registry::bundled()
+        .agent(&args.agent)
+        .with_context(|| format!("cannot evaluate `{}`", args.agent))?;
     let threads = args
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -100,6 +102,7 @@ fn report_json(report: &EvalReport, timing: &Timing) -> Value {
                 "steps": e.steps,
                 "sim_s": r3(e.sim_s),
                 "reason": e.reason,
+                "detail": e.detail,
             })
         })
         .collect();
@@ -130,7 +133,7 @@ fn report_table(report: &EvalReport, timing: &Timing) -> String {
             if e.success { "yes" } else { "no" },
             e.steps,
             e.sim_s,
-            e.reason
+            e.reason_text()
         ));
     }
     out.push_str(&format!(
@@ -151,6 +154,7 @@ fn report_table(report: &EvalReport, timing: &Timing) -> String {
 mod tests {
     use super::*;
     use pirate_policies::eval::EpisodeResult;
+    use pirate_sim::env::EndReason;
 
     fn fake() -> (EvalReport, Timing) {
         let episodes = vec![
@@ -160,7 +164,8 @@ mod tests {
                 success: true,
                 steps: 200,
                 sim_s: 10.0,
-                reason: "success".into(),
+                reason: EndReason::Success,
+                detail: None,
             },
             EpisodeResult {
                 seed: 4,
@@ -168,7 +173,8 @@ mod tests {
                 success: false,
                 steps: 400,
                 sim_s: 20.0,
-                reason: "step_limit".into(),
+                reason: EndReason::StepLimit,
+                detail: None,
             },
         ];
         let timing = Timing {

@@ -6,6 +6,7 @@ pub mod loadtest;
 pub mod scenario;
 pub mod serve;
 pub mod table;
+#[cfg(feature = "train")]
 pub mod train;
 
 use clap::{Parser, Subcommand};
@@ -37,6 +38,7 @@ pub enum Command {
     /// and the study's human trials.
     Table(table::TableArgs),
     /// Train with PPO (SRL, a skill, a master over frozen skills, or HRL SIMUL); plot curves.
+    #[cfg(feature = "train")]
     Train(train::TrainArgs),
 }
 
@@ -48,6 +50,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Eval(args)) => eval::run(args),
         Some(Command::Serve(args)) => serve::run(args),
         Some(Command::Loadtest(args)) => loadtest::run(args),
+        #[cfg(feature = "train")]
         Some(Command::Train(args)) => train::run(args),
         Some(Command::Table(args)) => table::run(args),
         None => serve::run(serve::ServeArgs::default()),

@@ -172,7 +172,7 @@ fn humans(db: &std::path::Path, scenario: &str) -> anyhow::Result<Option<String>
         .iter()
         .filter(|r| r.scenario == scenario)
         .flat_map(|r| r.controllers.iter())
-        .find(|c| c.controller == "human");
+        .find(|c| c.controller == crate::protocol::Controller::Human);
     Ok(human.map(|h| {
         format!(
             "| controller | trials | best distance (m) | mean distance (m) | success rate |\n|---|---|---|---|---|\n| human | {} | {:.2} | {:.2} | {:.2} |\n",

@@ -6,9 +6,10 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
-use pirate_policies::learn::plot::{self, Group};
-use pirate_policies::learn::run::{self, CURVE_FILE};
-use pirate_policies::learn::{TrainConfig, UpdateStats};
+use pirate_learn::curve::{self, CURVE_FILE};
+use pirate_learn::plot::{self, Group};
+use pirate_learn::run;
+use pirate_learn::{TrainConfig, UpdateStats};
 
 /// Arguments of `pirate train`.
 #[derive(clap::Args, Debug)]
@@ -100,14 +101,14 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
 }
 
 fn load(path: &Path, seed: Option<u64>, steps: Option<u64>) -> anyhow::Result<TrainConfig> {
-    let mut c = TrainConfig::load(path).map_err(anyhow::Error::msg)?;
+    let mut c = TrainConfig::load(path)?;
     if let Some(s) = seed {
         c.seed = s;
     }
     if let Some(s) = steps {
         c.total_steps = s;
     }
-    c.validate().map_err(anyhow::Error::msg)?;
+    c.validate().map_err(|e| e.in_config_file(path))?;
     Ok(c)
 }
 
@@ -163,7 +164,7 @@ fn one_run(args: RunArgs) -> anyhow::Result<()> {
         || deadline.is_some_and(|d| Instant::now() >= d),
     );
     pb.finish();
-    let outcome = outcome.map_err(anyhow::Error::msg)?;
+    let outcome = outcome?;
     println!(
         "{}: {} steps in {:.0} s of training; run directory {}",
         config.name,
@@ -195,7 +196,7 @@ fn plot_run(args: PlotArgs) -> anyhow::Result<()> {
             })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
-    plot::plot(&groups, &args.column, &args.title, &args.out).map_err(anyhow::Error::msg)?;
+    plot::plot(&groups, &args.column, &args.title, &args.out)?;
     println!("wrote {}", args.out.display());
     Ok(())
 }
@@ -243,7 +244,7 @@ fn grid(args: GridArgs) -> anyhow::Result<()> {
     for (tag, edit) in grid_variants() {
         let mut c = base.clone();
         edit(&mut c);
-        c.validate().map_err(anyhow::Error::msg)?;
+        c.validate()?;
         let dir = args.dir.join(&tag);
         let pb = bar(c.total_steps);
         pb.set_prefix(tag.clone());
@@ -260,9 +261,8 @@ fn grid(args: GridArgs) -> anyhow::Result<()> {
             || false,
         );
         pb.finish_and_clear();
-        outcome.map_err(anyhow::Error::msg)?;
-        let curve =
-            plot::read_curve(&dir.join(CURVE_FILE), "mean_reward").map_err(anyhow::Error::msg)?;
+        outcome?;
+        let curve = curve::read_column(&dir.join(CURVE_FILE), "mean_reward")?;
         let tail: Vec<f64> = curve.iter().rev().take(5).map(|p| p.1).collect();
         let score = tail.iter().sum::<f64>() / tail.len().max(1) as f64;
         println!("{tag:<40} final mean reward {score:.3}");

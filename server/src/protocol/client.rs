@@ -29,8 +29,8 @@ pub enum ClientMessage {
     /// Pick the skill a hierarchical agent runs (when the human is its master); one of
     /// `clamp-drive`, `enter-turn`, `exit-turn`.
     Skill {
-        /// The skill's kebab-case name (`Skill::name`).
-        skill: String,
+        /// The skill (its kebab-case name on the wire, as everywhere).
+        skill: Skill,
     },
     /// Pause, resume, reset or single-step the session.
     Control {
@@ -73,10 +73,10 @@ impl ClientMessage {
         )
     }
 
-    /// The skill of a `skill` message (always one of [`Skill::ALL`] for a parsed message).
+    /// The skill of a `skill` message.
     pub fn skill(&self) -> Option<Skill> {
         match self {
-            ClientMessage::Skill { skill } => Skill::from_name(skill),
+            ClientMessage::Skill { skill } => Some(*skill),
             _ => None,
         }
     }
@@ -109,14 +109,14 @@ impl TryFrom<WireMessage> for ClientMessage {
                 action: check_action(&action)?,
             },
             WireMessage::Skill { skill } => {
-                if Skill::from_name(&skill).is_none() {
+                let Some(skill) = Skill::from_name(&skill) else {
                     let names: Vec<&str> = Skill::ALL.iter().map(|s| s.name()).collect();
                     return Err(ProtocolError::BadSkill(format!(
                         "unknown skill `{}`; expected one of {}",
                         truncate(&skill, 40),
                         names.join(", ")
                     )));
-                }
+                };
                 ClientMessage::Skill { skill }
             }
             WireMessage::Control { command } => ClientMessage::Control { command },
@@ -187,7 +187,7 @@ mod tests {
     fn code(text: &str) -> &'static str {
         match parse_client_message(text) {
             Ok(m) => panic!("accepted {text:?} as {m:?}"),
-            Err(e) => e.code(),
+            Err(e) => e.code().as_str(),
         }
     }
 
@@ -251,7 +251,7 @@ mod tests {
                 ],
             },
             ClientMessage::Skill {
-                skill: "exit-turn".into(),
+                skill: Skill::ExitTurn,
             },
             ClientMessage::Control {
                 command: ControlCommand::Step,

@@ -17,26 +17,6 @@ const DOC: &str = include_str!("../../PROTOCOL.md");
 /// Fewest examples the document must have.
 const MIN_EXAMPLES: usize = 12;
 
-/// Field names of a study trial (the type lives in the study store).
-const TRIAL_FIELDS: [&str; 16] = [
-    "id",
-    "session_id",
-    "operator",
-    "scenario",
-    "seed",
-    "controller",
-    "mode",
-    "distance_m",
-    "success",
-    "steps",
-    "sim_s",
-    "wall_s",
-    "inputs",
-    "end_reason",
-    "started_at_ms",
-    "ended_at_ms",
-];
-
 /// One marked example.
 #[derive(Debug)]
 struct Example {
@@ -50,8 +30,105 @@ struct Example {
     json: String,
 }
 
+/// What is wrong with the document's example markup; each message names the line.
+#[derive(Debug, PartialEq, thiserror::Error)]
+enum MarkupError {
+    /// A json block with no marker line before it.
+    #[error("line {0}: a json block without an example marker")]
+    Unmarked(usize),
+    /// A marker that does not end with `-->` on its line.
+    #[error("line {0}: a marker must end with `-->` on its line")]
+    Unterminated(usize),
+    /// A marker that is neither `T` nor `invalid T code`.
+    #[error("line {0}: write `<!-- example: T -->` or `<!-- example: invalid T code -->`")]
+    Malformed(usize),
+    /// A marker not directly followed by a json block.
+    #[error("line {0}: the marker must be followed by a ```json line")]
+    NoBlock(usize),
+    /// A json block that does not end.
+    #[error("line {0}: the json block is not closed")]
+    Unclosed(usize),
+}
+
+/// How an example disagrees with the code.
+#[derive(Debug, thiserror::Error)]
+enum ExampleError {
+    /// A value differs.
+    #[error("{path}: the document has {doc}, the code gives {code}")]
+    Value {
+        /// JSON path of the value.
+        path: String,
+        /// The document's value.
+        doc: String,
+        /// The code's value.
+        code: String,
+    },
+    /// An array has another length.
+    #[error("{path}: the document has {doc} elements, the code gives {code}")]
+    Length {
+        /// JSON path of the array.
+        path: String,
+        /// The document's length.
+        doc: usize,
+        /// The code's length.
+        code: usize,
+    },
+    /// An object has other fields.
+    #[error("{path}: the document lacks fields {missing:?} and has extra fields {extra:?}")]
+    Fields {
+        /// JSON path of the object.
+        path: String,
+        /// Fields the code gives and the document lacks.
+        missing: Vec<String>,
+        /// Fields the document has and the code does not give.
+        extra: Vec<String>,
+    },
+    /// The example is not JSON.
+    #[error("not JSON: {0}")]
+    NotJson(serde_json::Error),
+    /// The example does not parse as its type.
+    #[error("does not parse: {0}")]
+    Parse(serde_json::Error),
+    /// The parsed value does not serialise.
+    #[error("{0}")]
+    Serialize(serde_json::Error),
+    /// An `invalid` example of a type that is not checked.
+    #[error("`invalid {0}` examples are not checked")]
+    UncheckedInvalid(String),
+    /// An `invalid` example is accepted.
+    #[error("accepted, expected error `{0}`")]
+    Accepted(String),
+    /// An `invalid` example is rejected with another code.
+    #[error("rejected with `{got}` ({error}), expected `{want}`")]
+    WrongCode {
+        /// The code it is rejected with.
+        got: String,
+        /// The rejection.
+        error: ProtocolError,
+        /// The code the marker names.
+        want: String,
+    },
+    /// A valid example is rejected.
+    #[error("rejected: {0}")]
+    Rejected(ProtocolError),
+    /// A request's own serialisation is rejected.
+    #[error("its serialization is rejected: {0}")]
+    SerializationRejected(ProtocolError),
+    /// A request parses to something else after a round trip.
+    #[error("does not round-trip: {before} became {after}")]
+    RoundTrip {
+        /// The request as parsed (Debug).
+        before: String,
+        /// The request after serialising and parsing again (Debug).
+        after: String,
+    },
+    /// The marker names a type that is not checked.
+    #[error("unknown example type `{0}`")]
+    UnknownType(String),
+}
+
 /// Every marked example of `doc`, or what is wrong with the markup.
-fn examples(doc: &str) -> Result<Vec<Example>, String> {
+fn examples(doc: &str) -> Result<Vec<Example>, MarkupError> {
     let lines: Vec<&str> = doc.lines().collect();
     let mut out = Vec::new();
     let mut i = 0;
@@ -59,7 +136,7 @@ fn examples(doc: &str) -> Result<Vec<Example>, String> {
         let line = lines[i].trim();
         let n = i + 1;
         if line.starts_with("```json") {
-            return Err(format!("line {n}: a json block without an example marker"));
+            return Err(MarkupError::Unmarked(n));
         }
         let Some(marker) = line.strip_prefix("<!-- example:") else {
             i += 1;
@@ -67,27 +144,21 @@ fn examples(doc: &str) -> Result<Vec<Example>, String> {
         };
         let marker = marker
             .strip_suffix("-->")
-            .ok_or_else(|| format!("line {n}: a marker must end with `-->` on its line"))?;
+            .ok_or(MarkupError::Unterminated(n))?;
         let tokens: Vec<&str> = marker.split_whitespace().collect();
         let (kind, invalid) = match tokens.as_slice() {
             [kind] => (kind.to_string(), None),
             ["invalid", kind, code] => (kind.to_string(), Some(code.to_string())),
-            _ => {
-                return Err(format!(
-                    "line {n}: write `<!-- example: T -->` or `<!-- example: invalid T code -->`"
-                ))
-            }
+            _ => return Err(MarkupError::Malformed(n)),
         };
         if lines.get(i + 1).map(|l| l.trim()) != Some("```json") {
-            return Err(format!(
-                "line {n}: the marker must be followed by a ```json line"
-            ));
+            return Err(MarkupError::NoBlock(n));
         }
         let start = i + 2;
         let len = lines[start..]
             .iter()
             .position(|l| l.trim() == "```")
-            .ok_or_else(|| format!("line {n}: the json block is not closed"))?;
+            .ok_or(MarkupError::Unclosed(n))?;
         out.push(Example {
             line: n,
             kind,
@@ -101,7 +172,7 @@ fn examples(doc: &str) -> Result<Vec<Example>, String> {
 
 /// Whether two JSON values are equal, numbers within f32 precision; the error names the
 /// first difference by its path.
-fn same(doc: &Value, code: &Value, path: &str) -> Result<(), String> {
+fn same(doc: &Value, code: &Value, path: &str) -> Result<(), ExampleError> {
     match (doc, code) {
         (Value::Number(a), Value::Number(b)) => {
             let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
@@ -109,16 +180,20 @@ fn same(doc: &Value, code: &Value, path: &str) -> Result<(), String> {
             if (a - b).abs() <= tolerance {
                 Ok(())
             } else {
-                Err(format!("{path}: the document has {a}, the code gives {b}"))
+                Err(ExampleError::Value {
+                    path: path.to_string(),
+                    doc: a.to_string(),
+                    code: b.to_string(),
+                })
             }
         }
         (Value::Array(a), Value::Array(b)) => {
             if a.len() != b.len() {
-                return Err(format!(
-                    "{path}: the document has {} elements, the code gives {}",
-                    a.len(),
-                    b.len()
-                ));
+                return Err(ExampleError::Length {
+                    path: path.to_string(),
+                    doc: a.len(),
+                    code: b.len(),
+                });
             }
             for (k, (x, y)) in a.iter().zip(b).enumerate() {
                 same(x, y, &format!("{path}[{k}]"))?;
@@ -129,11 +204,11 @@ fn same(doc: &Value, code: &Value, path: &str) -> Result<(), String> {
             let ka: BTreeSet<&String> = a.keys().collect();
             let kb: BTreeSet<&String> = b.keys().collect();
             if ka != kb {
-                let missing: Vec<_> = kb.difference(&ka).collect();
-                let extra: Vec<_> = ka.difference(&kb).collect();
-                return Err(format!(
-                    "{path}: the document lacks fields {missing:?} and has extra fields {extra:?}"
-                ));
+                return Err(ExampleError::Fields {
+                    path: path.to_string(),
+                    missing: kb.difference(&ka).map(|k| k.to_string()).collect(),
+                    extra: ka.difference(&kb).map(|k| k.to_string()).collect(),
+                });
             }
             for (k, x) in a {
                 same(x, &b[k], &format!("{path}.{k}"))?;
@@ -141,68 +216,58 @@ fn same(doc: &Value, code: &Value, path: &str) -> Result<(), String> {
             Ok(())
         }
         _ if doc == code => Ok(()),
-        _ => Err(format!(
-            "{path}: the document has {doc}, the code gives {code}"
-        )),
+        _ => Err(ExampleError::Value {
+            path: path.to_string(),
+            doc: doc.to_string(),
+            code: code.to_string(),
+        }),
     }
 }
 
 /// Parses `json` as a `T` and checks that serializing it gives the same JSON.
-fn exact<T: DeserializeOwned + Serialize>(json: &str) -> Result<(), String> {
-    let doc: Value = serde_json::from_str(json).map_err(|e| format!("not JSON: {e}"))?;
-    let parsed: T = serde_json::from_str(json).map_err(|e| format!("does not parse: {e}"))?;
-    let back = serde_json::to_value(&parsed).map_err(|e| e.to_string())?;
+fn exact<T: DeserializeOwned + Serialize>(json: &str) -> Result<(), ExampleError> {
+    let doc: Value = serde_json::from_str(json).map_err(ExampleError::NotJson)?;
+    let parsed: T = serde_json::from_str(json).map_err(ExampleError::Parse)?;
+    let back = serde_json::to_value(&parsed).map_err(ExampleError::Serialize)?;
     same(&doc, &back, "$")
 }
 
-/// Checks a trial has exactly the trial fields.
-fn trial(value: &Value) -> Result<(), String> {
-    let obj = value.as_object().ok_or("a trial must be a JSON object")?;
-    let have: BTreeSet<&str> = obj.keys().map(String::as_str).collect();
-    let want: BTreeSet<&str> = TRIAL_FIELDS.into_iter().collect();
-    if have == want {
-        Ok(())
-    } else {
-        Err(format!(
-            "trial fields differ: missing {:?}, extra {:?}",
-            want.difference(&have).collect::<Vec<_>>(),
-            have.difference(&want).collect::<Vec<_>>()
-        ))
-    }
-}
-
 /// Checks one example.
-fn check(ex: &Example) -> Result<(), String> {
+fn check(ex: &Example) -> Result<(), ExampleError> {
     let json = ex.json.as_str();
     if let Some(code) = &ex.invalid {
         let result = match ex.kind.as_str() {
             "ClientMessage" => parse_client_message(json).map(|_| ()),
             "CreateSession" => CreateSession::from_json(json).map(|_| ()),
-            other => return Err(format!("`invalid {other}` examples are not checked")),
+            other => return Err(ExampleError::UncheckedInvalid(other.to_string())),
         };
         return match result {
-            Ok(()) => Err(format!("accepted, expected error `{code}`")),
-            Err(e) if e.code() == code => Ok(()),
-            Err(e) => Err(format!(
-                "rejected with `{}` ({e}), expected `{code}`",
-                e.code()
-            )),
+            Ok(()) => Err(ExampleError::Accepted(code.clone())),
+            Err(e) if e.code().as_str() == code => Ok(()),
+            Err(error) => Err(ExampleError::WrongCode {
+                got: error.code().to_string(),
+                error,
+                want: code.clone(),
+            }),
         };
     }
     match ex.kind.as_str() {
         "ClientMessage" => {
-            let msg = parse_client_message(json).map_err(|e| format!("rejected: {e}"))?;
-            let doc: Value = serde_json::from_str(json).map_err(|e| e.to_string())?;
+            let msg = parse_client_message(json).map_err(ExampleError::Rejected)?;
+            let doc: Value = serde_json::from_str(json).map_err(ExampleError::NotJson)?;
             same(&doc, &serde_json::to_value(&msg).unwrap(), "$")
         }
         "CreateSession" => {
-            let req = CreateSession::from_json(json).map_err(|e| format!("rejected: {e}"))?;
+            let req = CreateSession::from_json(json).map_err(ExampleError::Rejected)?;
             let again = CreateSession::from_json(&serde_json::to_string(&req).unwrap())
-                .map_err(|e| format!("its serialization is rejected: {e}"))?;
+                .map_err(ExampleError::SerializationRejected)?;
             if again == req {
                 Ok(())
             } else {
-                Err(format!("does not round-trip: {req:?} became {again:?}"))
+                Err(ExampleError::RoundTrip {
+                    before: format!("{req:?}"),
+                    after: format!("{again:?}"),
+                })
             }
         }
         "ServerMessage" => exact::<ServerMessage>(json),
@@ -212,15 +277,9 @@ fn check(ex: &Example) -> Result<(), String> {
         "Health" => exact::<Health>(json),
         "[ScenarioEntry]" => exact::<Vec<ScenarioEntry>>(json),
         "[AgentEntry]" => exact::<Vec<AgentEntry>>(json),
-        "Trial" | "[Trial]" => {
-            let value: Value = serde_json::from_str(json).map_err(|e| format!("not JSON: {e}"))?;
-            match value {
-                Value::Array(items) if ex.kind == "[Trial]" => items.iter().try_for_each(trial),
-                one if ex.kind == "Trial" => trial(&one),
-                _ => Err("a [Trial] example must be a list".into()),
-            }
-        }
-        other => Err(format!("unknown example type `{other}`")),
+        "Trial" => exact::<crate::study::Trial>(json),
+        "[Trial]" => exact::<Vec<crate::study::Trial>>(json),
+        other => Err(ExampleError::UnknownType(other.to_string())),
     }
 }
 
@@ -270,7 +329,7 @@ fn protocol_md_shows_every_message_type_and_body() {
     .map(String::from)
     .into();
     assert_eq!(tags(&all, "ClientMessage"), client);
-    let server: BTreeSet<String> = ["scene", "frame", "error", "event"]
+    let server: BTreeSet<String> = ["scene", "frame", "episode_ended", "error", "event"]
         .map(String::from)
         .into();
     assert_eq!(tags(&all, "ServerMessage"), server);
@@ -289,7 +348,6 @@ fn protocol_md_shows_every_message_type_and_body() {
         EventKind::ControlGranted,
         EventKind::ControlReleased,
         EventKind::ControlDenied,
-        EventKind::EpisodeEnded,
         EventKind::SessionEnded,
         EventKind::SessionError,
     ] {
@@ -300,7 +358,7 @@ fn protocol_md_shows_every_message_type_and_body() {
             "PROTOCOL.md does not name the event {name}"
         );
     }
-    for code in ProtocolError::CODES {
+    for code in ErrorCode::ALL {
         assert!(
             DOC.contains(&format!("`{code}`")),
             "PROTOCOL.md does not name `{code}`"
@@ -311,11 +369,17 @@ fn protocol_md_shows_every_message_type_and_body() {
 #[test]
 fn the_scanner_finds_unmarked_and_malformed_examples() {
     let unmarked = "text\n```json\n{}\n```\n";
-    assert!(examples(unmarked).unwrap_err().contains("line 2"));
+    assert!(examples(unmarked)
+        .unwrap_err()
+        .to_string()
+        .contains("line 2"));
     let apart = "<!-- example: ApiError -->\n\n```json\n{}\n```\n";
-    assert!(examples(apart).unwrap_err().contains("line 1"));
+    assert!(examples(apart).unwrap_err().to_string().contains("line 1"));
     let open = "<!-- example: ApiError -->\n```json\n{}\n";
-    assert!(examples(open).unwrap_err().contains("not closed"));
+    assert!(examples(open)
+        .unwrap_err()
+        .to_string()
+        .contains("not closed"));
     let good = "a\n<!-- example: invalid ClientMessage bad_json -->\n```json\n{\n}\n```\n";
     let found = examples(good).unwrap();
     assert_eq!(found.len(), 1);
@@ -326,16 +390,20 @@ fn the_scanner_finds_unmarked_and_malformed_examples() {
         line: 9,
         kind: "ServerMessage".into(),
         invalid: None,
-        json: r#"{"type":"error","code":"x"}"#.into(),
+        json: r#"{"type":"error","code":"internal"}"#.into(),
     };
     assert!(check(&wrong)
         .unwrap_err()
+        .to_string()
         .contains("missing field `message`"));
     let extra = Example {
         line: 9,
         kind: "ApiError".into(),
         invalid: None,
-        json: r#"{"error":"e","code":"x","more":1}"#.into(),
+        json: r#"{"error":"e","code":"internal","more":1}"#.into(),
     };
-    assert!(check(&extra).unwrap_err().contains("extra fields"));
+    assert!(check(&extra)
+        .unwrap_err()
+        .to_string()
+        .contains("extra fields"));
 }

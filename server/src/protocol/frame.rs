@@ -1,7 +1,8 @@
 //! [`Frame`]: the state of the robot and the session, streamed to every viewer.
 
+use super::controller::Controller;
 use pirate_policies::skill::Skill;
-use pirate_sim::env::Env;
+use pirate_sim::env::{EndReason, Env};
 use pirate_sim::robot::{ControlMode, NUM_ACTUATORS};
 use pirate_sim::sensors::readings;
 use serde::{Deserialize, Serialize};
@@ -80,7 +81,7 @@ pub struct Frame {
     /// Wheel spin speeds w1..w6 (rad/s), positive drives forward.
     pub wheel_speeds: [f32; 6],
     /// Control mode of each actuator in action order: `velocity` or `position`.
-    pub modes: Vec<String>,
+    pub modes: [ControlMode; NUM_ACTUATORS],
     /// The last action applied, in action order (`w1..w6, J1..J6`), each in [-1, 1].
     pub action: [f32; NUM_ACTUATORS],
     /// The depth image, when the session streams it.
@@ -98,13 +99,15 @@ pub struct Frame {
     /// Normal force of each wheel on the wall (N), w1..w6.
     pub wheel_forces_n: [f32; 6],
     /// The skill running, for a hierarchical controller.
-    pub skill: Option<String>,
+    pub skill: Option<Skill>,
     /// Where the session is.
     pub status: SessionStatus,
-    /// Why the episode ended, once it has: `success`, `step limit`, or `diverged: <why>`.
-    pub end_reason: Option<String>,
-    /// Who drives: `human` or the agent's name (the session's `controller`).
-    pub controller: String,
+    /// Why the episode ended, once it has.
+    pub end_reason: Option<EndReason>,
+    /// What went wrong, for an episode that diverged or whose controller failed.
+    pub end_detail: Option<String>,
+    /// Who drives (the session's `controller`).
+    pub controller: Controller,
     /// Messages from the driving viewer applied in this episode (actions, skills, controls).
     pub inputs: u32,
 }
@@ -115,14 +118,6 @@ fn finite(x: f32) -> f32 {
         x
     } else {
         0.0
-    }
-}
-
-/// The name of a control mode on the wire.
-pub fn mode_name(mode: ControlMode) -> &'static str {
-    match mode {
-        ControlMode::Velocity => "velocity",
-        ControlMode::Position => "position",
     }
 }
 
@@ -144,7 +139,7 @@ impl Frame {
         reward: f32,
         skill: Option<Skill>,
         status: SessionStatus,
-        controller: &str,
+        controller: &Controller,
         inputs: u32,
         with_depth: bool,
     ) -> Frame {
@@ -188,11 +183,7 @@ impl Frame {
             joints: readings::joint_positions(world).map(finite),
             joint_speeds: readings::joint_speeds(world).map(finite),
             wheel_speeds: readings::wheel_speeds(world).map(finite),
-            modes: env
-                .control_modes()
-                .iter()
-                .map(|m| mode_name(*m).to_string())
-                .collect(),
+            modes: env.control_modes(),
             action: world.robot.action.map(finite),
             depth,
             progress_m: finite(info.progress_m),
@@ -201,10 +192,11 @@ impl Frame {
             reward: finite(reward),
             clamped: info.clamped,
             wheel_forces_n: info.wheel_forces_n.map(finite),
-            skill: skill.map(|s| s.name().to_string()),
+            skill,
             status,
-            end_reason: info.end.map(|e| e.to_string()),
-            controller: controller.to_string(),
+            end_reason: info.end,
+            end_detail: info.end_detail,
+            controller: controller.clone(),
             inputs,
         }
     }
@@ -214,7 +206,7 @@ impl Frame {
 mod tests {
     use super::*;
     use crate::protocol::ServerMessage;
-    use pirate_sim::env::{EnvConfig, StateSet};
+    use pirate_sim::env::{Actuation, EnvConfig, StateSet};
     use pirate_sim::robot::DEFAULT_MODES;
     use pirate_sim::scenario;
 
@@ -223,7 +215,7 @@ mod tests {
         let mut env = Env::new(sc, config).unwrap();
         env.reset(0);
         for _ in 0..3 {
-            env.step(&[0.0; 12]);
+            env.step(&Actuation::flat([0.0; 12])).unwrap();
         }
         env
     }
@@ -237,18 +229,16 @@ mod tests {
             0.25,
             Some(Skill::EnterTurn),
             SessionStatus::Running,
-            "human",
+            &Controller::Human,
             7,
             true,
         );
         assert_eq!((f.seq, f.steps, f.inputs), (5, 3, 7));
         assert_eq!(f.links.len(), 6);
         assert_eq!(f.wheels.len(), 6);
-        assert_eq!(f.modes.len(), 12);
-        let modes: Vec<&str> = DEFAULT_MODES.iter().map(|m| mode_name(*m)).collect();
-        assert_eq!(f.modes, modes);
-        assert_eq!(f.skill.as_deref(), Some("enter-turn"));
-        assert_eq!(f.controller, "human");
+        assert_eq!(f.modes, DEFAULT_MODES);
+        assert_eq!(f.skill, Some(Skill::EnterTurn));
+        assert_eq!(f.controller, Controller::Human);
         assert_eq!(f.status, SessionStatus::Running);
         assert_eq!(f.end_reason, None);
         assert!((f.sim_time_s - 0.15).abs() < 1e-4, "{}", f.sim_time_s);
@@ -270,7 +260,16 @@ mod tests {
             serde_json::from_str::<ServerMessage>(&msg.to_json()).unwrap(),
             msg
         );
-        let without = Frame::capture(&env, 6, 0.0, None, SessionStatus::Paused, "x", 0, false);
+        let without = Frame::capture(
+            &env,
+            6,
+            0.0,
+            None,
+            SessionStatus::Paused,
+            &Controller::Human,
+            0,
+            false,
+        );
         assert_eq!(without.depth, None);
         assert_eq!(without.skill, None);
     }
@@ -281,7 +280,16 @@ mod tests {
             state_set: StateSet::Visual,
             ..EnvConfig::default()
         });
-        let f = Frame::capture(&env, 0, 0.0, None, SessionStatus::Running, "a", 0, true);
+        let f = Frame::capture(
+            &env,
+            0,
+            0.0,
+            None,
+            SessionStatus::Running,
+            &Controller::Human,
+            0,
+            true,
+        );
         let d = f.depth.unwrap();
         assert_eq!(d.mm.len(), 32 * 32);
         assert!(d.mm.iter().all(|v| *v <= 1000));

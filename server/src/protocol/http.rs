@@ -1,6 +1,7 @@
 //! HTTP request and response bodies of the `/api` routes.
 
-use super::error::{check_speed, ProtocolError};
+use super::controller::Controller;
+use super::error::{check_speed, ErrorCode, ProtocolError};
 use super::frame::SessionStatus;
 use super::{DEFAULT_FRAME_HZ, MAX_BODY_BYTES, MAX_FRAME_HZ, MAX_NAME_CHARS, MAX_OPERATOR_CHARS};
 use pirate_policies::registry::AgentInfo;
@@ -16,6 +17,24 @@ pub enum Mode {
     Free,
     /// A study trial: every episode is recorded with its operator.
     Study,
+}
+
+impl Mode {
+    /// Both modes.
+    pub const ALL: [Mode; 2] = [Mode::Free, Mode::Study];
+
+    /// The snake_case code (`free`, `study`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Mode::Free => "free",
+            Mode::Study => "study",
+        }
+    }
+
+    /// The mode whose code is `code`.
+    pub fn from_code(code: &str) -> Option<Mode> {
+        Mode::ALL.into_iter().find(|m| m.as_str() == code)
+    }
 }
 
 /// Body of `POST /api/sessions`.
@@ -155,10 +174,8 @@ pub struct SessionInfo {
     pub scenario: String,
     /// The current episode's seed.
     pub seed: u64,
-    /// `human` or the agent's name.
-    pub controller: String,
-    /// Whether a human picks the skills of the hierarchical agent.
-    pub human_master: bool,
+    /// Who drives: a human, an agent, or a human master over an agent's skills.
+    pub controller: Controller,
     /// `free` or `study`.
     pub mode: Mode,
     /// Simulation speed (× real time).
@@ -181,34 +198,21 @@ pub struct SessionInfo {
     pub created_at_ms: i64,
 }
 
-/// [`ApiError::code`] of a request without a valid token from a non-loopback client (401).
-pub const CODE_UNAUTHORIZED: &str = "unauthorized";
-/// [`ApiError::code`] of an unknown route, session or recording (404).
-pub const CODE_NOT_FOUND: &str = "not_found";
-/// [`ApiError::code`] of a `controller` that is neither `human` nor a known agent (400).
-pub const CODE_UNKNOWN_AGENT: &str = "unknown_agent";
-/// [`ApiError::code`] of a request the session's state does not allow, such as `step` on a
-/// running session or `human_master` for an agent that has no skills (409).
-pub const CODE_CONFLICT: &str = "conflict";
-/// [`ApiError::code`] of a failure inside the server (500).
-pub const CODE_INTERNAL: &str = "internal";
-
 /// The body of every HTTP error response.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ApiError {
     /// What went wrong, for people.
     pub error: String,
-    /// Machine code: a [`ProtocolError::code`], or one of [`CODE_UNAUTHORIZED`],
-    /// [`CODE_NOT_FOUND`], [`CODE_UNKNOWN_AGENT`], [`CODE_CONFLICT`], [`CODE_INTERNAL`].
-    pub code: String,
+    /// Machine code; the answer's HTTP status is [`ErrorCode::status`].
+    pub code: ErrorCode,
 }
 
 impl ApiError {
     /// An error with machine code `code` and message `error`.
-    pub fn new(code: &str, error: impl Into<String>) -> ApiError {
+    pub fn new(code: ErrorCode, error: impl Into<String>) -> ApiError {
         ApiError {
             error: error.into(),
-            code: code.to_string(),
+            code,
         }
     }
 }
@@ -295,7 +299,7 @@ mod tests {
     use super::*;
 
     fn code(req: &CreateSession) -> &'static str {
-        req.validate().unwrap_err().code()
+        req.validate().unwrap_err().code().as_str()
     }
 
     #[test]
@@ -394,19 +398,19 @@ mod tests {
     fn bodies_are_strict_and_bounded() {
         let typo = r#"{"scenario":"bend-1d","controller":"human","sped":2}"#;
         let err = CreateSession::from_json(typo).unwrap_err();
-        assert_eq!(err.code(), "bad_json");
+        assert_eq!(err.code(), ErrorCode::BadJson);
         assert!(err.to_string().contains("unknown field `sped`"), "{err}");
         assert_eq!(
             CreateSession::from_json(r#"{"scenario":"bend-1d"}"#)
                 .unwrap_err()
                 .code(),
-            "bad_json"
+            ErrorCode::BadJson
         );
         assert_eq!(
             CreateSession::from_json(r#"{"scenario":"bend-1d","controller":"human","seed":-1}"#)
                 .unwrap_err()
                 .code(),
-            "bad_json"
+            ErrorCode::BadJson
         );
         let big = format!(
             r#"{{"scenario":"bend-1d","controller":"human","operator":"{}"}}"#,
@@ -414,7 +418,7 @@ mod tests {
         );
         assert_eq!(
             CreateSession::from_json(&big).unwrap_err().code(),
-            "too_large"
+            ErrorCode::TooLarge
         );
     }
 
@@ -422,7 +426,7 @@ mod tests {
     fn errors_and_entries_convert() {
         let err = ProtocolError::BadSpeed("speed 20 is outside [0.1, 16]".into());
         let api = ApiError::from(&err);
-        assert_eq!(api.code, "bad_speed");
+        assert_eq!(api.code, ErrorCode::BadSpeed);
         assert_eq!(api.error, "speed 20 is outside [0.1, 16]");
         let sc = pirate_sim::scenario::find("bend-1d").unwrap();
         let entry = ScenarioEntry::from(&sc);
@@ -430,7 +434,7 @@ mod tests {
             (entry.name.as_str(), entry.kind.as_str()),
             ("bend-1d", "static")
         );
-        let agents = pirate_policies::registry::list();
+        let agents = pirate_policies::registry::Registry::bundled().list();
         let first = AgentEntry::from(&agents[0]);
         assert_eq!(first.name, agents[0].name);
         assert_eq!(Health::ok().status, "ok");

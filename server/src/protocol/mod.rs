@@ -12,13 +12,15 @@
 //! | [`scene`] | the one-off description of a session's pipe network and robot |
 //! | [`frame`] | the robot's state, streamed at the session's frame rate |
 //! | [`http`] | HTTP request and response bodies |
-//! | [`error`] | [`ProtocolError`], with a short machine code and a human message |
+//! | [`controller`] | [`Controller`]: who drives a session |
+//! | [`error`] | [`ErrorCode`] and [`ProtocolError`], a machine code and a human message |
 //!
 //! All messages are JSON text. Positions are world coordinates in metres (z up, the pipe
 //! entry at the origin heading +x), quaternions are `[x, y, z, w]`, angles are radians
 //! unless a field name says `_deg`.
 
 pub mod client;
+pub mod controller;
 pub mod error;
 pub mod frame;
 pub mod http;
@@ -29,13 +31,13 @@ pub mod server;
 mod doc_examples;
 
 pub use client::{parse_client_message, ClientMessage, ControlCommand};
-pub use error::ProtocolError;
+pub use controller::{Controller, ControllerKind};
+pub use error::{ErrorCode, ProtocolError};
 pub use frame::{DepthImage, Frame, Pose, SessionStatus};
-pub use http::{
-    AgentEntry, ApiError, CreateSession, Health, Mode, ScenarioEntry, SessionInfo, CODE_CONFLICT,
-    CODE_INTERNAL, CODE_NOT_FOUND, CODE_UNAUTHORIZED, CODE_UNKNOWN_AGENT,
+pub use http::{AgentEntry, ApiError, CreateSession, Health, Mode, ScenarioEntry, SessionInfo};
+pub use scene::{
+    ActuatorInfo, ActuatorType, DepthSize, RobotGeometry, Scene, SegmentInfo, SegmentKind,
 };
-pub use scene::{DepthSize, RobotGeometry, Scene, SegmentInfo, SegmentKind};
 pub use server::{EventKind, ServerMessage};
 
 /// Largest inbound WebSocket text message accepted (bytes); larger ones are rejected with

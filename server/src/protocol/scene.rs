@@ -3,7 +3,9 @@
 
 use pirate_sim::env::{Env, StateSet};
 use pirate_sim::pipe::{PipeNetwork, SegmentShape};
-use pirate_sim::robot::ACTUATOR_NAMES;
+use pirate_sim::robot::actuators::limits;
+use pirate_sim::robot::{RobotParams, ACTUATOR_NAMES, NUM_ACTUATORS};
+use pirate_sim::sensors::readings::CONTACT_THRESHOLD_N;
 use serde::{Deserialize, Serialize};
 
 /// Spacing of the centerline points in a [`Scene`] (m).
@@ -67,6 +69,48 @@ pub struct DepthSize {
     pub max_range_m: f32,
 }
 
+/// What an actuator drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActuatorType {
+    /// A wheel motor: its action is always a speed.
+    Wheel,
+    /// A joint J1..J6: its action is a speed or a position, as its control mode says.
+    Joint,
+}
+
+/// One actuator as the simulation defines it, for clients that map inputs to actions.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ActuatorInfo {
+    /// `w1`..`w6` or `J1`..`J6`.
+    pub name: String,
+    /// `wheel` or `joint`.
+    pub kind: ActuatorType,
+    /// The joint's range `[min, max]` (rad): in position mode an action of −1..1 asks for
+    /// `min + (a + 1) / 2 · (max − min)`; `null` for a wheel.
+    pub range_rad: Option<[f32; 2]>,
+    /// The top speed (rad/s): in velocity mode an action of ±1 asks for it.
+    pub max_speed_rad_s: f32,
+}
+
+/// The actuators of a robot with parameters `p`, in action order.
+pub fn actuator_infos(p: &RobotParams) -> Vec<ActuatorInfo> {
+    (0..NUM_ACTUATORS)
+        .map(|i| {
+            let range_rad = p.position_range(i);
+            ActuatorInfo {
+                name: ACTUATOR_NAMES[i].to_string(),
+                kind: match range_rad {
+                    Some(_) => ActuatorType::Joint,
+                    None => ActuatorType::Wheel,
+                },
+                range_rad,
+                max_speed_rad_s: limits(p, i).max_speed,
+            }
+        })
+        .collect()
+}
+
 /// Everything static about a session's episode: the network, the robot, the actuators.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Scene {
@@ -89,8 +133,11 @@ pub struct Scene {
     pub end_point: [f32; 3],
     /// The robot's dimensions.
     pub robot: RobotGeometry,
-    /// Actuator names in action order: `w1..w6, J1..J6`.
-    pub actuators: Vec<String>,
+    /// The actuators in action order (`w1..w6, J1..J6`), with their ranges and top speeds.
+    pub actuators: Vec<ActuatorInfo>,
+    /// A wheel counts as on the wall, and towards a V's `clamped` in frames, when its normal
+    /// force is above this (N).
+    pub contact_threshold_n: f32,
     /// Size of the depth images, if the session's environment renders them (visual state
     /// set); `null` otherwise.
     pub depth: Option<DepthSize>,
@@ -174,7 +221,8 @@ impl Scene {
                 wheel_offset_m: p.wheel_offset,
                 camera_offset_m: p.camera_offset,
             },
-            actuators: ACTUATOR_NAMES.iter().map(|s| s.to_string()).collect(),
+            actuators: actuator_infos(p),
+            contact_threshold_n: CONTACT_THRESHOLD_N,
             depth,
             control_dt_s: config.control_dt,
         }
@@ -185,6 +233,7 @@ impl Scene {
 mod tests {
     use super::*;
     use pirate_sim::env::EnvConfig;
+    use pirate_sim::robot::ActuatorLimits;
     use pirate_sim::scenario;
 
     fn env(config: EnvConfig) -> Env {
@@ -233,10 +282,41 @@ mod tests {
             scene.robot.module_lengths_m,
             [0.11, 0.10, 0.06, 0.06, 0.10, 0.11]
         );
-        assert_eq!(scene.actuators, ACTUATOR_NAMES);
+        let names: Vec<&str> = scene.actuators.iter().map(|a| a.name.as_str()).collect();
+        assert_eq!(names, ACTUATOR_NAMES);
+        assert_eq!(scene.contact_threshold_n, CONTACT_THRESHOLD_N);
         assert_eq!(scene.depth, None, "kinematic environments render no depth");
         let text = serde_json::to_string(&scene).unwrap();
         assert_eq!(serde_json::from_str::<Scene>(&text).unwrap(), scene);
+    }
+
+    #[test]
+    fn actuators_carry_the_sims_ranges_and_speeds() {
+        let p = RobotParams {
+            camera: ActuatorLimits {
+                min_pos: -0.5,
+                max_pos: 1.25,
+                max_speed: 3.5,
+                ..RobotParams::default().camera
+            },
+            ..RobotParams::default()
+        };
+        let actuators = actuator_infos(&p);
+        let w1 = &actuators[0];
+        assert_eq!((w1.kind, w1.range_rad), (ActuatorType::Wheel, None));
+        assert_eq!(w1.max_speed_rad_s, p.wheel.max_speed);
+        let j6 = &actuators[11];
+        assert_eq!(j6.name, "J6");
+        assert_eq!(j6.kind, ActuatorType::Joint);
+        assert_eq!(
+            (j6.range_rad, j6.max_speed_rad_s),
+            (Some([-0.5, 1.25]), 3.5)
+        );
+        let j1 = &actuators[6];
+        assert_eq!(j1.range_rad, Some([p.bending.min_pos, p.bending.max_pos]));
+        // JSON has no infinity: a wheel's range is null, never a non-number.
+        let wheel = serde_json::to_value(w1).unwrap();
+        assert_eq!(wheel["range_rad"], serde_json::Value::Null);
     }
 
     #[test]

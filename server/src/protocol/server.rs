@@ -1,8 +1,9 @@
 //! Outbound WebSocket messages: what the session sends to its viewers.
 
-use super::error::ProtocolError;
+use super::error::{ErrorCode, ProtocolError};
 use super::frame::Frame;
 use super::scene::Scene;
+use pirate_sim::env::EndReason;
 use serde::{Deserialize, Serialize};
 
 /// A message from the session to a viewer, tagged by `type`.
@@ -14,12 +15,30 @@ pub enum ServerMessage {
     Scene(Scene),
     /// The latest state of the session.
     Frame(Frame),
-    /// A message of this viewer was rejected; `code` is a [`ProtocolError::code`].
+    /// A message of this viewer was rejected.
     Error {
         /// Machine code of the error.
-        code: String,
+        code: ErrorCode,
         /// What was wrong, for people.
         message: String,
+    },
+    /// The episode ended: how far it got, why, and the trial it was recorded as. The
+    /// session then waits for a reset.
+    EpisodeEnded {
+        /// The study database's id of the trial, if the episode was recorded.
+        trial_id: Option<i64>,
+        /// Whether the robot reached the end point.
+        success: bool,
+        /// Progress at the end: the front module's arclength (m).
+        distance_m: f32,
+        /// Total centerline length of the network (m).
+        network_length_m: f32,
+        /// Control steps taken.
+        steps: u32,
+        /// Why it ended.
+        reason: EndReason,
+        /// What went wrong, when the simulation diverged or the controller failed.
+        detail: Option<String>,
     },
     /// Something happened to the session or to this viewer's control of it.
     Event {
@@ -40,8 +59,6 @@ pub enum EventKind {
     ControlReleased,
     /// `take_control` was refused (another viewer holds control, or no valid token).
     ControlDenied,
-    /// The episode ended (the detail says why); the session waits for a reset.
-    EpisodeEnded,
     /// The session was closed; the server closes the WebSocket after this message.
     SessionEnded,
     /// The session failed (the detail says how); the server closes the WebSocket after it.
@@ -52,7 +69,7 @@ impl ServerMessage {
     /// The error message reporting `err` to the viewer that caused it.
     pub fn error(err: &ProtocolError) -> ServerMessage {
         ServerMessage::Error {
-            code: err.code().to_string(),
+            code: err.code(),
             message: err.message(),
         }
     }

@@ -1,6 +1,8 @@
-//! Who drives a session: a human sending 12-D actions, an agent from the registry, or a human
-//! picking the skills of a hierarchical agent ("human as master").
+//! [`Driver`]: what drives a session's robot, built from its [`Controller`] — a human sending
+//! 12-D actions, an agent from the registry, or a human picking the skills of a hierarchical
+//! agent ("human as master").
 
+use crate::protocol::{Controller, ErrorCode};
 use pirate_policies::executor::{Hierarchical, Master};
 use pirate_policies::skill::Skill;
 use pirate_policies::{registry, Command, Context, Policy, PolicyError};
@@ -41,7 +43,7 @@ impl Master for HumanMaster {
 }
 
 /// What drives the robot of one session.
-pub enum Controller {
+pub enum Driver {
     /// A human's 12-D actions (Table I modes), with the time each arrived.
     Human {
         /// The last action and when it arrived.
@@ -58,33 +60,36 @@ pub enum Controller {
     },
 }
 
-impl Controller {
-    /// The controller a session asks for: `human`, an agent name, or an agent's skills under
-    /// a human master.
-    /// Errors carry the API error code: `unknown_agent`, or `conflict` for a human master
-    /// over something that has no skills.
-    pub fn build(controller: &str, human_master: bool) -> Result<Self, (&'static str, String)> {
-        if controller == "human" {
-            if human_master {
-                return Err((
-                    "conflict",
+impl Driver {
+    /// The driver of `controller`. Errors carry the API error code: `unknown_agent`, or
+    /// `conflict` for a human master over a human or an agent that has no skills.
+    pub fn build(controller: &Controller) -> Result<Self, (ErrorCode, String)> {
+        match controller {
+            Controller::Human => Ok(Self::Human { last: None }),
+            Controller::HumanMaster { agent } if agent == crate::protocol::HUMAN_CONTROLLER => {
+                Err((
+                    ErrorCode::Conflict,
                     "human_master needs a hierarchical agent as controller, not `human`".into(),
-                ));
+                ))
             }
-            return Ok(Self::Human { last: None });
+            Controller::HumanMaster { agent } => {
+                let skills = registry::Registry::bundled()
+                    .skills(agent)
+                    .map_err(|e| match e {
+                        registry::RegistryError::NotHierarchical { .. } => {
+                            (ErrorCode::Conflict, e.to_string())
+                        }
+                        _ => (ErrorCode::UnknownAgent, e.to_string()),
+                    })?;
+                let choice = SkillChoice::new();
+                let agent = Hierarchical::new(Box::new(HumanMaster(choice.clone())), skills);
+                Ok(Self::HumanMaster { agent, choice })
+            }
+            Controller::Agent { agent } => registry::Registry::bundled()
+                .agent(agent)
+                .map(Self::Agent)
+                .map_err(|e| (ErrorCode::UnknownAgent, e.to_string())),
         }
-        if human_master {
-            let skills = registry::skills(controller).map_err(|e| match e {
-                registry::RegistryError::NotHierarchical { .. } => ("conflict", e.to_string()),
-                _ => ("unknown_agent", e.to_string()),
-            })?;
-            let choice = SkillChoice::new();
-            let agent = Hierarchical::new(Box::new(HumanMaster(choice.clone())), skills);
-            return Ok(Self::HumanMaster { agent, choice });
-        }
-        registry::agent(controller)
-            .map(Self::Agent)
-            .map_err(|e| ("unknown_agent", e.to_string()))
     }
 
     /// Whether a human sends the actions.
@@ -162,17 +167,17 @@ mod tests {
             obs: &obs,
             env: &env,
         };
-        let mut c = Controller::build("human", false).unwrap();
+        let mut c = Driver::build(&Controller::Human).unwrap();
         let t0 = Instant::now();
         let action = [0.5; 12];
         c.set_action(action, t0);
-        assert_eq!(c.act(&ctx, t0).unwrap().action, action);
-        let stale = c.act(&ctx, t0 + DEAD_MAN * 2).unwrap().action;
+        assert_eq!(*c.act(&ctx, t0).unwrap().action(), action);
+        let stale = *c.act(&ctx, t0 + DEAD_MAN * 2).unwrap().action();
         assert_eq!(stale[..NUM_WHEELS], [0.0; NUM_WHEELS]);
         assert_eq!(stale[NUM_WHEELS..], action[NUM_WHEELS..]);
         c.set_action(action, t0);
         c.stop_wheels();
-        let released = c.act(&ctx, t0).unwrap().action;
+        let released = *c.act(&ctx, t0).unwrap().action();
         assert_eq!(released[..NUM_WHEELS], [0.0; NUM_WHEELS]);
         assert_eq!(released[NUM_WHEELS..], action[NUM_WHEELS..]);
     }

@@ -1,9 +1,9 @@
 //! The sessions of a server: creating them (each on its own thread), finding, listing and
 //! ending them, a limit on how many run at once, and expiry of idle ones.
 
-use super::controller::Controller;
-use super::runner::{self, now_ms, SessionCommand, SessionSpec, Shared};
-use crate::protocol::{CreateSession, Scene, SessionInfo, SessionStatus};
+use super::controller::Driver;
+use super::runner::{self, now_ms, SessionCommand, Shared};
+use crate::protocol::{Controller, CreateSession, ErrorCode, Scene, SessionInfo, SessionStatus};
 use crate::recording::Recorder;
 use crate::study::StudyDb;
 use pirate_policies::registry;
@@ -48,7 +48,7 @@ pub enum CreateError {
     #[error("{message}")]
     Invalid {
         /// The API error code (`bad_scenario`, `unknown_agent`, …).
-        code: &'static str,
+        code: ErrorCode,
         /// What is wrong.
         message: String,
     },
@@ -59,8 +59,8 @@ pub enum CreateError {
 
 /// One running session.
 pub struct Session {
-    /// What the session is.
-    pub spec: SessionSpec,
+    /// The session's id.
+    pub id: String,
     /// Frame rate its viewers get (Hz).
     pub frame_hz: f64,
     /// State shared with its thread.
@@ -88,6 +88,11 @@ impl Session {
             .unwrap_or_else(|e| e.into_inner())
             .send(cmd)
             .is_ok()
+    }
+
+    /// Who drives the session.
+    pub fn controller(&self) -> Controller {
+        self.shared.info().controller
     }
 
     /// The session's summary with its current viewer count.
@@ -170,17 +175,18 @@ impl SessionManager {
             message: e.to_string(),
         })?;
         let invalid =
-            |code: &'static str| move |message: String| CreateError::Invalid { code, message };
+            |code: ErrorCode| move |message: String| CreateError::Invalid { code, message };
         if !scenario::bundled_names().contains(&req.scenario.as_str()) {
-            return Err(invalid("bad_scenario")(format!(
+            return Err(invalid(ErrorCode::BadScenario)(format!(
                 "unknown scenario `{}`; bundled: {}",
                 req.scenario,
                 scenario::bundled_names().join(", ")
             )));
         }
-        let sc =
-            scenario::find(&req.scenario).map_err(|e| invalid("bad_scenario")(e.to_string()))?;
-        let controller = Controller::build(&req.controller, req.human_master)
+        let sc = scenario::find(&req.scenario)
+            .map_err(|e| invalid(ErrorCode::BadScenario)(e.to_string()))?;
+        let controller = Controller::from_request(&req.controller, req.human_master);
+        let driver = Driver::build(&controller)
             .map_err(|(code, message)| CreateError::Invalid { code, message })?;
         {
             let sessions = self.sessions.lock().unwrap_or_else(|e| e.into_inner());
@@ -190,7 +196,8 @@ impl SessionManager {
         }
         // Sessions are visual (viewers get the depth image); an agent's model may ask for
         // another image size, and a kinematic model reads the kinematic prefix.
-        let camera = registry::info(&req.controller)
+        let camera = registry::Registry::bundled()
+            .info(&req.controller)
             .map(|info| info.env_config(EnvConfig::default()).camera)
             .unwrap_or_default();
         let config = EnvConfig {
@@ -198,7 +205,8 @@ impl SessionManager {
             camera,
             ..EnvConfig::default()
         };
-        let mut env = Env::new(sc, config).map_err(invalid("internal"))?;
+        let mut env =
+            Env::new(sc, config).map_err(|e| invalid(ErrorCode::Internal)(e.to_string()))?;
         let seed = req.seed.unwrap_or_else(|| now_ms() as u64 % 1_000_000);
         let n = self.next_id.fetch_add(1, Ordering::Relaxed);
         let id = format!(
@@ -211,8 +219,7 @@ impl SessionManager {
             id: id.clone(),
             scenario: req.scenario.clone(),
             seed,
-            controller: req.controller.clone(),
-            human_master: req.human_master,
+            controller,
             mode: req.mode,
             speed: req.speed,
             operator: req.operator.clone(),
@@ -224,7 +231,6 @@ impl SessionManager {
             viewers: 0,
             created_at_ms: now_ms(),
         };
-        let spec = SessionSpec::of(&info);
         let recorder = self.config.recordings.as_ref().and_then(|dir| {
             Recorder::start(
                 &id,
@@ -238,23 +244,24 @@ impl SessionManager {
         let shared = Arc::new(Shared::new(info, scene));
         let (tx, rx) = mpsc::channel();
         let session = Arc::new(Session {
-            spec: spec.clone(),
+            id: id.clone(),
             frame_hz: req.frame_hz.unwrap_or(30.0),
             shared: shared.clone(),
             commands: Mutex::new(tx),
             viewers: AtomicU32::new(0),
             controller_holder: AtomicU64::new(0),
             last_activity: Mutex::new(Instant::now()),
-            takes_actions: controller.takes_actions(),
-            takes_skills: controller.takes_skills(),
+            takes_actions: driver.takes_actions(),
+            takes_skills: driver.takes_skills(),
             recorder: recorder.clone(),
         });
         let db = self.db.clone();
-        let speed = req.speed;
         std::thread::Builder::new()
             .name(format!("session-{id}"))
-            .spawn(move || runner::run(spec, env, controller, speed, db, recorder, shared, rx))
-            .map_err(|e| invalid("internal")(format!("cannot start the session thread: {e}")))?;
+            .spawn(move || runner::run(env, driver, db, recorder, shared, rx))
+            .map_err(|e| {
+                invalid(ErrorCode::Internal)(format!("cannot start the session thread: {e}"))
+            })?;
         let mut sessions = self.sessions.lock().unwrap_or_else(|e| e.into_inner());
         if sessions.len() >= self.config.max_sessions {
             session.send(SessionCommand::Stop);
@@ -319,7 +326,7 @@ impl SessionManager {
             .filter(|s| {
                 s.viewers.load(Ordering::Relaxed) == 0 && s.idle_for() > self.config.idle_timeout
             })
-            .map(|s| s.spec.id.clone())
+            .map(|s| s.id.clone())
             .collect();
         for id in &idle {
             self.remove(id);
@@ -368,9 +375,9 @@ mod tests {
         );
         watched.viewers.fetch_add(1, Ordering::Relaxed);
         std::thread::sleep(Duration::from_millis(50));
-        assert_eq!(m.expire_idle(), vec![idle.spec.id.clone()]);
-        assert!(m.get(&idle.spec.id).is_none());
-        assert!(m.get(&watched.spec.id).is_some());
+        assert_eq!(m.expire_idle(), vec![idle.id.clone()]);
+        assert!(m.get(&idle.id).is_none());
+        assert!(m.get(&watched.id).is_some());
         assert!(m.create(&human("straight-2m")).is_ok());
         m.stop_all();
         assert!(m.list().is_empty());
@@ -381,15 +388,15 @@ mod tests {
         let m = SessionManager::new(ManagerConfig::default(), None);
         let err = |req: CreateSession| match m.create(&req) {
             Err(CreateError::Invalid { code, .. }) => code,
-            other => panic!("{:?}", other.map(|s| s.spec.id.clone())),
+            other => panic!("{:?}", other.map(|s| s.id.clone())),
         };
-        assert_eq!(err(human("no-such-pipe")), "bad_scenario");
+        assert_eq!(err(human("no-such-pipe")), ErrorCode::BadScenario);
         assert_eq!(
             err(CreateSession::new("straight-2m", "nobody")),
-            "unknown_agent"
+            ErrorCode::UnknownAgent
         );
         let mut master = CreateSession::new("straight-2m", "naive-drive");
         master.human_master = true;
-        assert_eq!(err(master), "conflict");
+        assert_eq!(err(master), ErrorCode::Conflict);
     }
 }

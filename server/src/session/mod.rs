@@ -5,6 +5,6 @@ pub mod controller;
 pub mod manager;
 pub mod runner;
 
-pub use controller::{Controller, DEAD_MAN};
+pub use controller::{Driver, DEAD_MAN};
 pub use manager::{CreateError, ManagerConfig, Session, SessionManager};
-pub use runner::{SessionCommand, SessionSpec, Shared};
+pub use runner::{SessionCommand, Shared};

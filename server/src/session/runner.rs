@@ -1,10 +1,13 @@
 //! One session's simulation thread: steps the environment at real time × speed, applies the
 //! commands its controller holder sends, publishes the latest frame and records each finished
 //! episode as a trial.
+//!
+//! The thread is the one owner of the session's state: it holds the [`SessionInfo`] and
+//! publishes a copy after every change; everyone else reads the published copy.
 
-use super::controller::Controller;
+use super::controller::Driver;
 use crate::protocol::{
-    ControlCommand, EventKind, Frame, Mode, Scene, ServerMessage, SessionInfo, SessionStatus,
+    ControlCommand, EventKind, Frame, Scene, ServerMessage, SessionInfo, SessionStatus,
 };
 use crate::recording::Recorder;
 use crate::study::{NewTrial, StudyDb};
@@ -15,40 +18,6 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use tokio::sync::{broadcast, watch};
-
-/// What a session is: fixed when it is created.
-#[derive(Clone, Debug)]
-pub struct SessionSpec {
-    /// Session id.
-    pub id: String,
-    /// Scenario name.
-    pub scenario: String,
-    /// Episode seed (the network of a dynamic scenario, noise).
-    pub seed: u64,
-    /// `human` or the agent's name.
-    pub controller: String,
-    /// Whether a human picks the agent's skills.
-    pub human_master: bool,
-    /// Free play or a study trial.
-    pub mode: Mode,
-    /// Who operates (study mode), if anyone said.
-    pub operator: Option<String>,
-}
-
-impl SessionSpec {
-    /// The fixed part of a new session's summary.
-    pub fn of(info: &SessionInfo) -> Self {
-        Self {
-            id: info.id.clone(),
-            scenario: info.scenario.clone(),
-            seed: info.seed,
-            controller: info.controller.clone(),
-            human_master: info.human_master,
-            mode: info.mode,
-            operator: info.operator.clone(),
-        }
-    }
-}
 
 /// A command for the session thread.
 #[derive(Clone, Debug, PartialEq)]
@@ -69,8 +38,8 @@ pub enum SessionCommand {
 
 /// State the session thread shares with the HTTP and WebSocket handlers.
 pub struct Shared {
-    /// The session's summary, updated every step.
-    pub info: Mutex<SessionInfo>,
+    /// The session's summary as the thread last published it.
+    info: watch::Sender<SessionInfo>,
     /// The latest frame: viewers read it at their own rate and never queue frames.
     pub frames: watch::Sender<Option<Arc<ServerMessage>>>,
     /// Events for every viewer (episode ended, session error).
@@ -83,25 +52,21 @@ impl Shared {
     /// Shared state for a session starting with `info` and `scene`.
     pub fn new(info: SessionInfo, scene: Scene) -> Self {
         Self {
-            info: Mutex::new(info),
+            info: watch::channel(info).0,
             frames: watch::channel(None).0,
             events: broadcast::channel(64).0,
             scene: Mutex::new(Arc::new(ServerMessage::Scene(scene))),
         }
     }
 
-    /// A copy of the session's summary.
+    /// A copy of the session's summary as last published.
     pub fn info(&self) -> SessionInfo {
-        self.info.lock().unwrap_or_else(|e| e.into_inner()).clone()
+        self.info.borrow().clone()
     }
 
     /// The scene message of the current episode.
     pub fn scene(&self) -> Arc<ServerMessage> {
         self.scene.lock().unwrap_or_else(|e| e.into_inner()).clone()
-    }
-
-    fn update(&self, f: impl FnOnce(&mut SessionInfo)) {
-        f(&mut self.info.lock().unwrap_or_else(|e| e.into_inner()));
     }
 
     fn event(&self, event: EventKind, detail: String) {
@@ -118,16 +83,14 @@ pub fn now_ms() -> i64 {
 
 /// The session thread's state.
 struct Runner {
-    spec: SessionSpec,
+    info: SessionInfo,
     env: Env,
-    controller: Controller,
+    driver: Driver,
     db: Option<Arc<StudyDb>>,
     recorder: Option<Recorder>,
     shared: Arc<Shared>,
     obs: Vec<f32>,
-    speed: f64,
     paused: bool,
-    ended: bool,
     seq: u64,
     inputs: u32,
     reward: f32,
@@ -140,21 +103,18 @@ struct Runner {
 
 /// Runs a session until it is told to stop; a panic inside ends the session with an error
 /// event instead of taking the server down.
-#[allow(clippy::too_many_arguments)]
 pub fn run(
-    spec: SessionSpec,
     env: Env,
-    controller: Controller,
-    speed: f64,
+    driver: Driver,
     db: Option<Arc<StudyDb>>,
     recorder: Option<Recorder>,
     shared: Arc<Shared>,
     commands: Receiver<SessionCommand>,
 ) {
-    let id = spec.id.clone();
+    let id = shared.info().id;
     let shared_after = shared.clone();
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
-        let mut r = Runner::new(spec, env, controller, speed, db, recorder, shared);
+        let mut r = Runner::new(env, driver, db, recorder, shared);
         r.run(&commands);
     }));
     if let Err(panic) = outcome {
@@ -164,35 +124,34 @@ pub fn run(
             .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
             .unwrap_or_else(|| "unknown panic".into());
         tracing::error!(session = %id, "session thread panicked: {msg}");
-        shared_after.update(|i| i.status = SessionStatus::Ended);
+        shared_after
+            .info
+            .send_modify(|i| i.status = SessionStatus::Ended);
         shared_after.event(EventKind::SessionError, format!("session failed: {msg}"));
     }
 }
 
 impl Runner {
     fn new(
-        spec: SessionSpec,
         mut env: Env,
-        mut controller: Controller,
-        speed: f64,
+        mut driver: Driver,
         db: Option<Arc<StudyDb>>,
         recorder: Option<Recorder>,
         shared: Arc<Shared>,
     ) -> Self {
-        let (obs, _) = env.reset(spec.seed);
-        controller.reset(spec.seed);
+        let info = shared.info();
+        let (obs, _) = env.reset(info.seed);
+        driver.reset(info.seed);
         let sim = env.info().sim_time_s as f64;
         let mut r = Self {
-            spec,
+            info,
             env,
-            controller,
+            driver,
             db,
             recorder,
             shared,
             obs,
-            speed,
             paused: false,
-            ended: false,
             seq: 0,
             inputs: 0,
             reward: 0.0,
@@ -207,7 +166,7 @@ impl Runner {
 
     fn run(&mut self, commands: &Receiver<SessionCommand>) {
         loop {
-            let cmd = if self.paused || self.ended {
+            let cmd = if self.paused || self.ended() {
                 match commands.recv() {
                     Ok(c) => Some(c),
                     Err(_) => return,
@@ -228,11 +187,16 @@ impl Runner {
         }
     }
 
+    /// Whether the episode has ended.
+    fn ended(&self) -> bool {
+        self.env.info().end.is_some() || self.info.status == SessionStatus::Ended
+    }
+
     /// Wall time until the next control step is due at real time × speed.
     fn until_next_step(&self) -> Duration {
         let sim = self.env.info().sim_time_s as f64;
-        let due =
-            self.anchor.0 + Duration::from_secs_f64(((sim - self.anchor.1) / self.speed).max(0.0));
+        let due = self.anchor.0
+            + Duration::from_secs_f64(((sim - self.anchor.1) / self.info.speed).max(0.0));
         due.saturating_duration_since(Instant::now())
     }
 
@@ -244,16 +208,16 @@ impl Runner {
         match cmd {
             SessionCommand::Action(a) => {
                 self.inputs += 1;
-                self.controller.set_action(a, Instant::now());
+                self.driver.set_action(a, Instant::now());
             }
             SessionCommand::Skill(s) => {
                 self.inputs += 1;
-                self.controller.set_skill(s);
+                self.driver.set_skill(s);
             }
             SessionCommand::Speed(f) => {
-                self.speed = f;
-                self.shared.update(|i| i.speed = f);
+                self.info.speed = f;
                 self.reanchor();
+                self.publish();
             }
             SessionCommand::Control(ControlCommand::Pause) => {
                 self.paused = true;
@@ -269,16 +233,16 @@ impl Runner {
                 self.step();
             }
             SessionCommand::Control(ControlCommand::Reset) => self.reset(),
-            SessionCommand::StopWheels => self.controller.stop_wheels(),
+            SessionCommand::StopWheels => self.driver.stop_wheels(),
             SessionCommand::Stop => {}
         }
     }
 
     fn reset(&mut self) {
-        let (obs, _) = self.env.reset(self.spec.seed);
+        let (obs, _) = self.env.reset(self.info.seed);
         self.obs = obs;
-        self.controller.reset(self.spec.seed);
-        self.ended = false;
+        self.driver.reset(self.info.seed);
+        self.info.status = SessionStatus::Running;
         self.inputs = 0;
         self.reward = 0.0;
         self.skill = None;
@@ -286,8 +250,8 @@ impl Runner {
         self.started = Instant::now();
         self.reanchor();
         let scene = Arc::new(ServerMessage::Scene(Scene::from_env(
-            &self.spec.id,
-            self.spec.seed,
+            &self.info.id,
+            self.info.seed,
             &self.env,
         )));
         *self.shared.scene.lock().unwrap_or_else(|e| e.into_inner()) = scene.clone();
@@ -299,22 +263,27 @@ impl Runner {
     }
 
     fn step(&mut self) {
-        if self.ended {
+        if self.ended() {
             return;
         }
         let ctx = Context {
             obs: &self.obs,
             env: &self.env,
         };
-        let command = match self.controller.act(&ctx, Instant::now()) {
+        let command = match self.driver.act(&ctx, Instant::now()) {
             Ok(c) => c,
             Err(e) => {
-                self.finish(format!("policy error: {e}"), false);
+                self.finish(EndReason::PolicyError, Some(e.to_string()));
                 return;
             }
         };
-        self.env.set_control_modes(&command.modes);
-        let step = self.env.step(&command.action);
+        let step = match self.env.step(&command.actuation) {
+            Ok(step) => step,
+            Err(e) => {
+                self.finish(EndReason::Diverged, Some(e.to_string()));
+                return;
+            }
+        };
         self.obs = step.obs;
         self.reward = step.reward;
         if command.skill != self.skill {
@@ -323,77 +292,63 @@ impl Runner {
                 r.event(&format!("skill: {}", s.name()));
             }
         }
-        if step.terminated || step.truncated {
-            let success = step.info.end == Some(EndReason::Success);
-            let reason = step
-                .info
-                .end
-                .as_ref()
-                .map_or_else(|| "ended".to_string(), |e| format!("{e:?}"));
-            self.finish(reason, success);
-        } else {
-            self.publish();
+        match step.info.end {
+            Some(reason) => self.finish(reason, step.info.end_detail),
+            None => self.publish(),
         }
     }
 
-    /// Ends the episode: records the trial, tells the viewers, publishes the last frame.
-    fn finish(&mut self, reason: String, success: bool) {
-        self.ended = true;
-        let info = self.env.info();
+    /// Ends the episode: records the trial, publishes the last frame, tells the viewers.
+    fn finish(&mut self, reason: EndReason, detail: Option<String>) {
+        self.info.status = SessionStatus::Ended;
+        self.info.episodes += 1;
+        let end = self.env.info();
         let trial = NewTrial {
-            session_id: self.spec.id.clone(),
-            operator: self.spec.operator.clone().unwrap_or_default(),
-            scenario: self.spec.scenario.clone(),
-            seed: self.spec.seed,
-            controller: self.controller_label(),
-            mode: match self.spec.mode {
-                Mode::Free => "free".into(),
-                Mode::Study => "study".into(),
-            },
-            distance_m: info.progress_m as f64,
-            success,
-            steps: info.steps,
-            sim_s: info.sim_time_s as f64,
+            session_id: self.info.id.clone(),
+            operator: self.info.operator.clone().unwrap_or_default(),
+            scenario: self.info.scenario.clone(),
+            seed: self.info.seed,
+            controller: self.info.controller.clone(),
+            mode: self.info.mode,
+            distance_m: end.progress_m as f64,
+            success: reason == EndReason::Success,
+            steps: end.steps,
+            sim_s: end.sim_time_s as f64,
             wall_s: self.started.elapsed().as_secs_f64(),
             inputs: self.inputs,
-            end_reason: reason.clone(),
+            end_reason: reason,
+            end_detail: detail.clone(),
             started_at_ms: self.started_ms,
             ended_at_ms: now_ms(),
         };
-        if let Some(db) = &self.db {
-            if let Err(e) = db.record(&trial) {
-                tracing::error!(session = %self.spec.id, "could not record the trial: {e}");
-            }
-        }
-        self.shared.update(|i| i.episodes += 1);
+        let trial_id = self.db.as_ref().and_then(|db| {
+            db.record(&trial)
+                .map_err(
+                    |e| tracing::error!(session = %self.info.id, "could not record the trial: {e}"),
+                )
+                .ok()
+        });
         self.publish();
         if let Some(r) = &self.recorder {
-            r.event(&format!("episode ended: {reason}"));
+            r.event(&format!("episode ended: {}", trial.reason_text()));
             r.flush();
             if let Err(e) = r.save() {
-                tracing::warn!(session = %self.spec.id, "{e}");
+                tracing::warn!(session = %self.info.id, "{e}");
             }
         }
-        self.shared.event(
-            EventKind::EpisodeEnded,
-            format!(
-                "{reason}: {:.3} m of {:.3} m in {} steps",
-                info.progress_m, info.network_length_m, info.steps
-            ),
-        );
-    }
-
-    /// The controller as the study database names it.
-    fn controller_label(&self) -> String {
-        if self.spec.human_master {
-            format!("human-master:{}", self.spec.controller)
-        } else {
-            self.spec.controller.clone()
-        }
+        let _ = self.shared.events.send(ServerMessage::EpisodeEnded {
+            trial_id,
+            success: trial.success,
+            distance_m: end.progress_m,
+            network_length_m: end.network_length_m,
+            steps: end.steps,
+            reason,
+            detail,
+        });
     }
 
     fn status(&self) -> SessionStatus {
-        if self.ended {
+        if self.ended() {
             SessionStatus::Ended
         } else if self.paused {
             SessionStatus::Paused
@@ -412,20 +367,19 @@ impl Runner {
             self.reward,
             self.skill,
             status,
-            &self.controller_label(),
+            &self.info.controller,
             self.inputs,
             true,
         );
         if let Some(r) = &self.recorder {
             r.frame(&frame);
         }
-        let info = self.env.info();
-        self.shared.update(|i| {
-            i.status = status;
-            i.steps = info.steps;
-            i.sim_time_s = info.sim_time_s;
-            i.progress_m = info.progress_m;
-        });
+        let episode = self.env.info();
+        self.info.status = status;
+        self.info.steps = episode.steps;
+        self.info.sim_time_s = episode.sim_time_s;
+        self.info.progress_m = episode.progress_m;
+        self.shared.info.send_replace(self.info.clone());
         self.shared
             .frames
             .send_replace(Some(Arc::new(ServerMessage::Frame(frame))));

@@ -6,6 +6,9 @@
 
 use super::results::{ControllerResults, ScenarioResults};
 use super::trial::{InvalidTrial, NewTrial, Trial, TrialFilter};
+use crate::protocol::{Controller, ControllerKind, Mode};
+use pirate_sim::env::EndReason;
+use rusqlite::types::{Assign, FromSql, FromSqlError, FromSqlResult, ToSql, ValueRef};
 use rusqlite::{named_params, Connection, Row, TransactionBehavior};
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard, PoisonError};
@@ -14,7 +17,7 @@ use thiserror::Error;
 
 /// The schema version this build writes and reads, kept in SQLite's `user_version` pragma.
 /// A new file starts at 0 and is migrated up; a file with a higher version is refused.
-pub const SCHEMA_VERSION: i32 = 1;
+pub const SCHEMA_VERSION: i32 = 2;
 
 /// `MIGRATIONS[v]` takes a database from schema version `v` to `v + 1`.
 const MIGRATIONS: [&str; SCHEMA_VERSION as usize] = [
@@ -38,7 +41,80 @@ const MIGRATIONS: [&str; SCHEMA_VERSION as usize] = [
         ended_at_ms   INTEGER NOT NULL
     ) STRICT;
     CREATE INDEX trials_scenario_controller ON trials (scenario, controller);",
+    // Version 2: typed controllers and end reasons. The kind of controller gets its own
+    // column (a human master over NAME was stored as `human-master:NAME`), and end reasons
+    // become snake_case codes with their detail beside them (they were stored as Rust debug
+    // text: `StepLimit`, `Diverged("…")`, or `policy error: …`).
+    "ALTER TABLE trials ADD COLUMN controller_kind TEXT NOT NULL DEFAULT 'agent'
+        CHECK (controller_kind IN ('human', 'agent', 'human_master'));
+    ALTER TABLE trials ADD COLUMN end_detail TEXT;
+    UPDATE trials SET controller_kind = 'human' WHERE controller = 'human';
+    UPDATE trials SET controller_kind = 'human_master', controller = substr(controller, 14)
+        WHERE controller LIKE 'human-master:%';
+    UPDATE trials SET end_detail = substr(end_reason, 11, length(end_reason) - 12),
+        end_reason = 'diverged' WHERE end_reason LIKE 'Diverged(\"%\")';
+    UPDATE trials SET end_detail = substr(end_reason, 15), end_reason = 'policy_error'
+        WHERE end_reason LIKE 'policy error: %';
+    UPDATE trials SET end_reason = 'success' WHERE end_reason = 'Success';
+    UPDATE trials SET end_reason = 'step_limit' WHERE end_reason = 'StepLimit';
+    UPDATE trials SET end_detail = end_reason, end_reason = 'policy_error'
+        WHERE end_reason NOT IN ('success', 'step_limit', 'diverged', 'policy_error');
+    DROP INDEX trials_scenario_controller;
+    CREATE INDEX trials_scenario_controller ON trials (scenario, controller_kind, controller);",
 ];
+
+/// A snake_case code stored as TEXT: an enum of the protocol written and read by its code.
+trait Code: Sized + Copy {
+    /// The stored text.
+    fn code(self) -> &'static str;
+    /// The value stored as `code`.
+    fn parse(code: &str) -> Option<Self>;
+}
+
+impl Code for EndReason {
+    fn code(self) -> &'static str {
+        self.as_str()
+    }
+    fn parse(code: &str) -> Option<Self> {
+        EndReason::from_code(code)
+    }
+}
+
+impl Code for Mode {
+    fn code(self) -> &'static str {
+        self.as_str()
+    }
+    fn parse(code: &str) -> Option<Self> {
+        Mode::from_code(code)
+    }
+}
+
+impl Code for ControllerKind {
+    fn code(self) -> &'static str {
+        self.as_str()
+    }
+    fn parse(code: &str) -> Option<Self> {
+        ControllerKind::from_code(code)
+    }
+}
+
+/// A [`Code`] as a SQL value.
+struct Sql<T>(T);
+
+impl<T: Code> ToSql for Sql<T> {
+    fn to_sql(&self, a: Assign) -> rusqlite::Result<()> {
+        self.0.code().to_sql(a)
+    }
+}
+
+impl<T: Code> FromSql for Sql<T> {
+    fn column_result(value: ValueRef<'_>) -> FromSqlResult<Self> {
+        let text = value.as_str()?;
+        T::parse(text).map(Sql).ok_or_else(|| {
+            FromSqlError::Other(format!("`{}` is not a known code", text.escape_debug()).into())
+        })
+    }
+}
 
 /// How long a call waits for another process holding the file's write lock.
 const BUSY_TIMEOUT: Duration = Duration::from_secs(5);
@@ -213,12 +289,12 @@ impl StudyDb {
             .transaction_with_behavior(TransactionBehavior::Immediate)
             .map_err(|e| self.sqlite("begin recording a trial", e))?;
         tx.prepare_cached(
-            "INSERT INTO trials (session_id, operator, scenario, seed, controller, mode,
-                distance_m, success, steps, sim_s, wall_s, inputs, end_reason,
-                started_at_ms, ended_at_ms)
-             VALUES (:session_id, :operator, :scenario, :seed, :controller, :mode,
-                :distance_m, :success, :steps, :sim_s, :wall_s, :inputs, :end_reason,
-                :started_at_ms, :ended_at_ms)",
+            "INSERT INTO trials (session_id, operator, scenario, seed, controller,
+                controller_kind, mode, distance_m, success, steps, sim_s, wall_s, inputs,
+                end_reason, end_detail, started_at_ms, ended_at_ms)
+             VALUES (:session_id, :operator, :scenario, :seed, :controller,
+                :controller_kind, :mode, :distance_m, :success, :steps, :sim_s, :wall_s, :inputs,
+                :end_reason, :end_detail, :started_at_ms, :ended_at_ms)",
         )
         .and_then(|mut insert| {
             insert.execute(named_params! {
@@ -226,15 +302,17 @@ impl StudyDb {
                 ":operator": t.operator,
                 ":scenario": t.scenario,
                 ":seed": seed_to_sql(t.seed),
-                ":controller": t.controller,
-                ":mode": t.mode,
+                ":controller": t.controller.name(),
+                ":controller_kind": Sql(t.controller.kind()),
+                ":mode": Sql(t.mode),
                 ":distance_m": t.distance_m,
                 ":success": t.success,
                 ":steps": t.steps,
                 ":sim_s": t.sim_s,
                 ":wall_s": t.wall_s,
                 ":inputs": t.inputs,
-                ":end_reason": t.end_reason,
+                ":end_reason": Sql(t.end_reason),
+                ":end_detail": t.end_detail,
                 ":started_at_ms": t.started_at_ms,
                 ":ended_at_ms": t.ended_at_ms,
             })
@@ -252,10 +330,13 @@ impl StudyDb {
         let query = || -> rusqlite::Result<Vec<Trial>> {
             let mut select = conn.prepare_cached(
                 "SELECT id, session_id, operator, scenario, seed, controller, mode, distance_m,
-                    success, steps, sim_s, wall_s, inputs, end_reason, started_at_ms, ended_at_ms
+                    success, steps, sim_s, wall_s, inputs, end_reason, started_at_ms, ended_at_ms,
+                    controller_kind, end_detail
                  FROM trials
-                 WHERE (:scenario IS NULL OR scenario = :scenario)
+                 WHERE (:id IS NULL OR id = :id)
+                   AND (:scenario IS NULL OR scenario = :scenario)
                    AND (:controller IS NULL OR controller = :controller)
+                   AND (:controller_kind IS NULL OR controller_kind = :controller_kind)
                    AND (:operator IS NULL OR operator = :operator)
                    AND (:mode IS NULL OR mode = :mode)
                  ORDER BY id DESC
@@ -263,10 +344,12 @@ impl StudyDb {
             )?;
             let rows = select.query_map(
                 named_params! {
+                    ":id": f.id,
                     ":scenario": f.scenario,
                     ":controller": f.controller,
+                    ":controller_kind": f.controller_kind.map(Sql),
                     ":operator": f.operator,
-                    ":mode": f.mode,
+                    ":mode": f.mode.map(Sql),
                     // A negative limit means no limit.
                     ":limit": f.limit.map_or(-1, i64::from),
                 },
@@ -285,16 +368,17 @@ impl StudyDb {
             let mut select = conn.prepare_cached(
                 "SELECT scenario, controller, COUNT(*) AS trials, SUM(success) AS successes,
                     AVG(success) AS success_rate, MAX(distance_m), AVG(distance_m) AS mean_distance,
-                    AVG(sim_s)
+                    AVG(sim_s), controller_kind
                  FROM trials
-                 GROUP BY scenario, controller
-                 ORDER BY scenario, success_rate DESC, mean_distance DESC, controller",
+                 GROUP BY scenario, controller_kind, controller
+                 ORDER BY scenario, success_rate DESC, mean_distance DESC, controller,
+                    controller_kind",
             )?;
             let rows = select.query_map([], |row| {
                 Ok((
                     row.get(0)?,
                     ControllerResults {
-                        controller: row.get(1)?,
+                        controller: controller_from(row, 8, 1)?,
                         trials: row.get(2)?,
                         successes: row.get(3)?,
                         success_rate: row.get(4)?,
@@ -351,6 +435,12 @@ fn seed_from_sql(seed: i64) -> u64 {
     seed as u64
 }
 
+/// The controller stored in the kind column `kind` and the name column `name` of `row`.
+fn controller_from(row: &Row<'_>, kind: usize, name: usize) -> rusqlite::Result<Controller> {
+    let Sql(kind) = row.get::<_, Sql<ControllerKind>>(kind)?;
+    Ok(Controller::from_parts(kind, &row.get::<_, String>(name)?))
+}
+
 fn trial_from_row(row: &Row<'_>) -> rusqlite::Result<Trial> {
     Ok(Trial {
         id: row.get(0)?,
@@ -359,15 +449,16 @@ fn trial_from_row(row: &Row<'_>) -> rusqlite::Result<Trial> {
             operator: row.get(2)?,
             scenario: row.get(3)?,
             seed: seed_from_sql(row.get(4)?),
-            controller: row.get(5)?,
-            mode: row.get(6)?,
+            controller: controller_from(row, 16, 5)?,
+            mode: row.get::<_, Sql<Mode>>(6)?.0,
             distance_m: row.get(7)?,
             success: row.get(8)?,
             steps: row.get(9)?,
             sim_s: row.get(10)?,
             wall_s: row.get(11)?,
             inputs: row.get(12)?,
-            end_reason: row.get(13)?,
+            end_reason: row.get::<_, Sql<EndReason>>(13)?.0,
+            end_detail: row.get(17)?,
             started_at_ms: row.get(14)?,
             ended_at_ms: row.get(15)?,
         },
@@ -407,11 +498,75 @@ mod tests {
     fn trial(scenario: &str, controller: &str, operator: &str, mode: &str) -> NewTrial {
         NewTrial {
             scenario: scenario.to_owned(),
-            controller: controller.to_owned(),
+            controller: Controller::from_request(controller, false),
             operator: operator.to_owned(),
-            mode: mode.to_owned(),
+            mode: Mode::from_code(mode).unwrap(),
             ..sample()
         }
+    }
+
+    #[test]
+    fn a_version_1_database_is_migrated_to_typed_controllers_and_end_reasons() {
+        let dir = std::env::temp_dir().join(format!("pirate-db-v1-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("v1.sqlite");
+        let _ = std::fs::remove_file(&path);
+        {
+            let conn = Connection::open(&path).unwrap();
+            conn.execute_batch(MIGRATIONS[0]).unwrap();
+            conn.pragma_update(None, "user_version", 1).unwrap();
+            let old = [
+                ("human", "StepLimit"),
+                ("human-master:hrl-visual", "Success"),
+                ("scripted", "Diverged(\"body w3 left the pipe\")"),
+                ("srl-visual", "policy error: model srl-visual: bad shape"),
+            ];
+            for (controller, reason) in old {
+                conn.execute(
+                    "INSERT INTO trials (session_id, operator, scenario, seed, controller, mode,
+                        distance_m, success, steps, sim_s, wall_s, inputs, end_reason,
+                        started_at_ms, ended_at_ms)
+                     VALUES ('s1', '', 'bend-1d', 0, ?1, 'free', 1.0, 0, 10, 0.5, 0.5, 0, ?2,
+                        0, 1)",
+                    rusqlite::params![controller, reason],
+                )
+                .unwrap();
+            }
+        }
+        let db = StudyDb::open(&path).unwrap();
+        let mut got: Vec<(Controller, EndReason, Option<String>)> = db
+            .trials(&TrialFilter::default())
+            .unwrap()
+            .into_iter()
+            .map(|t| (t.data.controller, t.data.end_reason, t.data.end_detail))
+            .collect();
+        got.reverse();
+        let agent = |a: &str| Controller::Agent { agent: a.into() };
+        assert_eq!(
+            got,
+            vec![
+                (Controller::Human, EndReason::StepLimit, None),
+                (
+                    Controller::HumanMaster {
+                        agent: "hrl-visual".into()
+                    },
+                    EndReason::Success,
+                    None
+                ),
+                (
+                    agent("scripted"),
+                    EndReason::Diverged,
+                    Some("body w3 left the pipe".into())
+                ),
+                (
+                    agent("srl-visual"),
+                    EndReason::PolicyError,
+                    Some("model srl-visual: bad shape".into())
+                ),
+            ]
+        );
+        drop(db);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     fn ids(db: &StudyDb, f: TrialFilter) -> Vec<i64> {
@@ -482,7 +637,7 @@ mod tests {
         };
         assert_eq!(ids(&db, anonymous), [t4]);
         let by_mode = TrialFilter {
-            mode: some("free"),
+            mode: Some(Mode::Free),
             ..TrialFilter::default()
         };
         assert_eq!(ids(&db, by_mode), [t5, t3]);
@@ -499,7 +654,7 @@ mod tests {
         let combined = TrialFilter {
             scenario: some("junction"),
             controller: some("human"),
-            mode: some("study"),
+            mode: Some(Mode::Study),
             ..TrialFilter::default()
         };
         assert_eq!(ids(&db, combined), [t1]);
@@ -530,15 +685,9 @@ mod tests {
         }
         let message = db
             .record(&NewTrial {
-                mode: "demo".to_owned(),
-                ..sample()
-            })
-            .unwrap_err()
-            .to_string();
-        assert!(message.contains("`mode`"), "{message}");
-        let message = db
-            .record(&NewTrial {
-                controller: String::new(),
+                controller: Controller::Agent {
+                    agent: String::new(),
+                },
                 ..sample()
             })
             .unwrap_err()
@@ -573,7 +722,10 @@ mod tests {
                 .map(|s| {
                     (
                         s.scenario.clone(),
-                        s.controllers.iter().map(|c| c.controller.clone()).collect(),
+                        s.controllers
+                            .iter()
+                            .map(|c| c.controller.name().to_owned())
+                            .collect(),
                     )
                 })
                 .collect()
@@ -678,7 +830,7 @@ mod tests {
         let csv = crate::study::results_csv(&results);
         assert_eq!(csv.lines().count(), 7);
         assert!(
-            csv.contains("\r\neval-5-junction,scripted,3,2,0.667,12.000,11.000,24.000\r\n"),
+            csv.contains("\r\neval-5-junction,agent,scripted,3,2,0.667,12.000,11.000,24.000\r\n"),
             "{csv}"
         );
     }
@@ -692,7 +844,7 @@ mod tests {
         let names: Vec<&str> = results[0]
             .controllers
             .iter()
-            .map(|c| c.controller.as_str())
+            .map(|c| c.controller.name())
             .collect();
         assert_eq!(names, ["a", "b"]);
     }
@@ -703,7 +855,9 @@ mod tests {
         let path = tmp.0.join("nested").join("dir").join("study.sqlite");
         let first = sample();
         let second = NewTrial {
-            controller: "scripted".to_owned(),
+            controller: Controller::Agent {
+                agent: "scripted".to_owned(),
+            },
             success: true,
             ..sample()
         };

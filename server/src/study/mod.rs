@@ -14,4 +14,4 @@ mod trial;
 
 pub use db::{StudyDb, StudyError, SCHEMA_VERSION};
 pub use results::{results_csv, ControllerResults, ScenarioResults, RESULTS_CSV_HEADER};
-pub use trial::{InvalidTrial, NewTrial, Trial, TrialFilter, MODES};
+pub use trial::{InvalidTrial, NewTrial, Trial, TrialFilter};

@@ -1,14 +1,14 @@
 //! The study's results: per scenario, how each controller did over its trials, and the CSV
 //! export of that table.
 
+use crate::protocol::Controller;
 use serde::{Deserialize, Serialize};
-use std::fmt::Write as _;
 
 /// How one controller did on one scenario, over every trial recorded for the pair.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct ControllerResults {
-    /// `human` or an agent's registry name.
-    pub controller: String,
+    /// Who drove: a human, an agent, or a human master over an agent's skills.
+    pub controller: Controller,
     /// Trials recorded.
     pub trials: u32,
     /// Trials that reached the goal.
@@ -35,43 +35,36 @@ pub struct ScenarioResults {
 
 /// The header line of [`results_csv`].
 pub const RESULTS_CSV_HEADER: &str =
-    "scenario,controller,trials,successes,success_rate,best_distance_m,mean_distance_m,mean_sim_s";
+    "scenario,controller_kind,controller,trials,successes,success_rate,best_distance_m,mean_distance_m,mean_sim_s";
 
 /// The results as CSV (RFC 4180): the [`RESULTS_CSV_HEADER`] line, then one row per scenario
 /// and controller in the order given; lines end with CRLF, fields holding a comma, a quote or
 /// a line break are quoted, and the real numbers have three decimals.
 pub fn results_csv(results: &[ScenarioResults]) -> String {
-    let mut out = String::new();
-    out.push_str(RESULTS_CSV_HEADER);
-    out.push_str("\r\n");
+    let mut out = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::CRLF)
+        .from_writer(Vec::new());
+    // Writing into memory cannot fail, and every field is UTF-8.
+    out.write_record(RESULTS_CSV_HEADER.split(','))
+        .expect("CSV into memory");
     for scenario in results {
         for c in &scenario.controllers {
-            // Writing into a String cannot fail.
-            let _ = write!(
-                out,
-                "{},{},{},{},{},{},{},{}\r\n",
-                csv_field(&scenario.scenario),
-                csv_field(&c.controller),
-                c.trials,
-                c.successes,
+            out.write_record([
+                scenario.scenario.clone(),
+                c.controller.kind().as_str().to_owned(),
+                c.controller.name().to_owned(),
+                c.trials.to_string(),
+                c.successes.to_string(),
                 decimal3(c.success_rate),
                 decimal3(c.best_distance_m),
                 decimal3(c.mean_distance_m),
                 decimal3(c.mean_sim_s),
-            );
+            ])
+            .expect("CSV into memory");
         }
     }
-    out
-}
-
-/// A text field, quoted (with inner quotes doubled) when it holds a comma, a quote or a line
-/// break.
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_owned()
-    }
+    let bytes = out.into_inner().expect("CSV into memory");
+    String::from_utf8(bytes).expect("CSV of UTF-8 fields")
 }
 
 /// A real number with three decimals; negative zero is written as `0.000`.
@@ -93,7 +86,7 @@ mod tests {
         sim: f64,
     ) -> ControllerResults {
         ControllerResults {
-            controller: name.to_owned(),
+            controller: Controller::from_request(name, false),
             trials,
             successes,
             success_rate: f64::from(successes) / f64::from(trials),
@@ -118,10 +111,10 @@ mod tests {
                 controllers: vec![controller("naive-drive", 1, 0, 0.0, -0.0, 2.0)],
             },
         ];
-        let expected = "scenario,controller,trials,successes,success_rate,best_distance_m,mean_distance_m,mean_sim_s\r\n\
-            eval-5-junction,scripted,3,2,0.667,12.500,10.000,41.250\r\n\
-            eval-5-junction,\"human, alice\",3,1,0.333,9.000,6.333,50.000\r\n\
-            \"straight \"\"short\"\"\",naive-drive,1,0,0.000,0.000,0.000,2.000\r\n";
+        let expected = "scenario,controller_kind,controller,trials,successes,success_rate,best_distance_m,mean_distance_m,mean_sim_s\r\n\
+            eval-5-junction,agent,scripted,3,2,0.667,12.500,10.000,41.250\r\n\
+            eval-5-junction,agent,\"human, alice\",3,1,0.333,9.000,6.333,50.000\r\n\
+            \"straight \"\"short\"\"\",agent,naive-drive,1,0,0.000,0.000,0.000,2.000\r\n";
         assert_eq!(results_csv(&results), expected);
     }
 
@@ -131,10 +124,36 @@ mod tests {
     }
 
     #[test]
-    fn csv_quotes_line_breaks() {
-        assert_eq!(csv_field("a\nb"), "\"a\nb\"");
-        assert_eq!(csv_field("a\rb"), "\"a\rb\"");
-        assert_eq!(csv_field("plain-name_1"), "plain-name_1");
-        assert_eq!(csv_field(""), "");
+    fn names_with_commas_quotes_and_line_breaks_round_trip() {
+        let names = [
+            "a\nb",
+            "a\rb",
+            "say \"hi\", twice",
+            "plain-name_1",
+            " padded ",
+        ];
+        let results = vec![ScenarioResults {
+            scenario: "pipe, \"long\"\r\nversion".to_owned(),
+            controllers: names
+                .iter()
+                .map(|n| controller(n, 2, 1, 1.0, 0.5, 3.0))
+                .collect(),
+        }];
+        let text = results_csv(&results);
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
+        let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+        assert_eq!(header.join(","), RESULTS_CSV_HEADER);
+        let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+        assert_eq!(rows.len(), names.len());
+        for (row, name) in rows.iter().zip(names) {
+            assert_eq!(&row[0], "pipe, \"long\"\r\nversion");
+            assert_eq!(&row[1], "agent");
+            assert_eq!(&row[2], name);
+            assert_eq!(&row[5], "0.500");
+        }
+        assert!(
+            text.contains(",plain-name_1,"),
+            "unquoted when plain: {text}"
+        );
     }
 }

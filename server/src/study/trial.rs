@@ -2,12 +2,10 @@
 //! database, the stored row read back, the filter that selects rows, and the checks a trial
 //! must pass before it is stored.
 
+use crate::protocol::{Controller, ControllerKind, Mode};
+use pirate_sim::env::EndReason;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
-
-/// The session modes a trial can be recorded in: `free` play, or a `study` run whose results
-/// count for the human-vs-agent comparison.
-pub const MODES: [&str; 2] = ["free", "study"];
 
 /// A finished episode to be recorded: who drove which controller on which scenario and seed,
 /// how far it got, and how long it took.
@@ -21,10 +19,10 @@ pub struct NewTrial {
     pub scenario: String,
     /// The seed the episode was reset with.
     pub seed: u64,
-    /// Who drove: `human` or an agent's registry name (e.g. `scripted`, `naive-drive`).
-    pub controller: String,
-    /// `free` or `study` (see [`MODES`]).
-    pub mode: String,
+    /// Who drove: a human, an agent, or a human master over an agent's skills.
+    pub controller: Controller,
+    /// `free` play, or a `study` run whose results count for the human-vs-agent comparison.
+    pub mode: Mode,
     /// Distance travelled along the pipe, in metres.
     pub distance_m: f64,
     /// Whether the robot reached the goal.
@@ -37,8 +35,10 @@ pub struct NewTrial {
     pub wall_s: f64,
     /// Operator inputs received during the episode (0 for agents).
     pub inputs: u32,
-    /// Why the episode ended (e.g. `goal`, `timeout`, `fell`), as the environment reports it.
-    pub end_reason: String,
+    /// Why the episode ended.
+    pub end_reason: EndReason,
+    /// What went wrong, when the simulation diverged or the controller failed.
+    pub end_detail: Option<String>,
     /// When the episode started, in unix milliseconds.
     pub started_at_ms: i64,
     /// When the episode ended, in unix milliseconds.
@@ -64,14 +64,18 @@ pub struct Trial {
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
 #[serde(default)]
 pub struct TrialFilter {
+    /// Only the trial with this id (as an `episode_ended` message names it).
+    pub id: Option<i64>,
     /// Only trials on this scenario.
     pub scenario: Option<String>,
-    /// Only trials driven by this controller.
+    /// Only trials driven by this controller: `human` or the agent's name.
     pub controller: Option<String>,
+    /// Only trials whose controller is of this kind.
+    pub controller_kind: Option<ControllerKind>,
     /// Only trials by this operator.
     pub operator: Option<String>,
     /// Only trials recorded in this mode.
-    pub mode: Option<String>,
+    pub mode: Option<Mode>,
     /// At most this many trials (the newest); all when unset.
     pub limit: Option<u32>,
 }
@@ -88,20 +92,22 @@ pub struct InvalidTrial {
 
 impl NewTrial {
     /// Checks the trial can be stored: scenario and controller are named, the distances and
-    /// durations are finite and non-negative, and the mode is one of [`MODES`].
+    /// durations are finite and non-negative.
     pub fn validate(&self) -> Result<(), InvalidTrial> {
         non_empty("scenario", &self.scenario)?;
-        non_empty("controller", &self.controller)?;
-        if !MODES.contains(&self.mode.as_str()) {
-            return Err(InvalidTrial {
-                field: "mode",
-                reason: format!("must be `free` or `study`, got {:?}", self.mode),
-            });
-        }
+        non_empty("controller", self.controller.name())?;
         finite_non_negative("distance_m", self.distance_m)?;
         finite_non_negative("sim_s", self.sim_s)?;
         finite_non_negative("wall_s", self.wall_s)?;
         Ok(())
+    }
+
+    /// The end reason with its detail, for people: `step_limit`, `diverged (…)`.
+    pub fn reason_text(&self) -> String {
+        match &self.end_detail {
+            Some(d) => format!("{} ({d})", self.end_reason),
+            None => self.end_reason.to_string(),
+        }
     }
 }
 
@@ -136,15 +142,16 @@ pub(crate) mod tests {
             operator: "alice".to_owned(),
             scenario: "eval-5-junction".to_owned(),
             seed: 7,
-            controller: "human".to_owned(),
-            mode: "study".to_owned(),
+            controller: Controller::Human,
+            mode: Mode::Study,
             distance_m: 3.25,
             success: false,
             steps: 400,
             sim_s: 20.0,
             wall_s: 21.5,
             inputs: 57,
-            end_reason: "timeout".to_owned(),
+            end_reason: EndReason::StepLimit,
+            end_detail: None,
             started_at_ms: 1_700_000_000_000,
             ended_at_ms: 1_700_000_021_500,
         }
@@ -179,21 +186,9 @@ pub(crate) mod tests {
             (
                 "controller",
                 NewTrial {
-                    controller: String::new(),
-                    ..sample()
-                },
-            ),
-            (
-                "mode",
-                NewTrial {
-                    mode: "practice".to_owned(),
-                    ..sample()
-                },
-            ),
-            (
-                "mode",
-                NewTrial {
-                    mode: "Study".to_owned(),
+                    controller: Controller::Agent {
+                        agent: String::new(),
+                    },
                     ..sample()
                 },
             ),
@@ -253,7 +248,7 @@ pub(crate) mod tests {
             distance_m: 0.0,
             sim_s: 0.0,
             wall_s: 0.0,
-            mode: "free".to_owned(),
+            mode: Mode::Free,
             ..sample()
         };
         assert_eq!(t.validate(), Ok(()));
@@ -269,6 +264,9 @@ pub(crate) mod tests {
         assert_eq!(json["id"], 12);
         assert_eq!(json["scenario"], "eval-5-junction");
         assert_eq!(json["seed"], 7);
+        assert_eq!(json["controller"]["kind"], "human");
+        assert_eq!(json["mode"], "study");
+        assert_eq!(json["end_reason"], "step_limit");
         assert!(json.get("data").is_none());
         let back: Trial = serde_json::from_value(json).unwrap();
         assert_eq!(back, trial);
@@ -277,11 +275,13 @@ pub(crate) mod tests {
     #[test]
     fn a_filter_reads_from_a_partial_object() {
         let f: TrialFilter =
-            serde_json::from_str(r#"{"controller": "human", "limit": 5}"#).unwrap();
+            serde_json::from_str(r#"{"controller": "human", "mode": "study", "limit": 5}"#)
+                .unwrap();
         assert_eq!(
             f,
             TrialFilter {
                 controller: Some("human".to_owned()),
+                mode: Some(Mode::Study),
                 limit: Some(5),
                 ..TrialFilter::default()
             }

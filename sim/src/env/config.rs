@@ -1,8 +1,9 @@
 //! Environment settings: state set, control period, reward weights, noise, camera, physics.
 
 use super::layout::StateSet;
+use crate::robot::params::RobotParamsError;
 use crate::robot::RobotParams;
-use crate::sensors::{DepthCameraConfig, NoiseConfig};
+use crate::sensors::{DepthCameraConfig, DepthCameraError, NoiseConfig, NoiseError};
 use crate::world::PhysicsConfig;
 use rapier3d::math::Real;
 use serde::{Deserialize, Serialize};
@@ -73,21 +74,39 @@ impl EnvConfig {
     }
 
     /// Checks the configuration; names the first bad field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), EnvError> {
         if !(self.control_dt.is_finite() && self.control_dt > 0.0) {
-            return Err(format!(
-                "control_dt must be positive, got {}",
-                self.control_dt
-            ));
+            return Err(EnvError::ControlDt(self.control_dt));
         }
         if !(self.physics.dt.is_finite()
             && self.physics.dt > 0.0
             && self.physics.dt <= self.control_dt)
         {
-            return Err("physics.dt must be positive and at most control_dt".into());
+            return Err(EnvError::PhysicsDt);
         }
         self.noise.validate()?;
-        self.camera.validate().map_err(|e| format!("camera: {e}"))?;
-        self.robot.validate()
+        self.camera.validate()?;
+        self.robot.validate()?;
+        Ok(())
     }
+}
+
+/// Why an environment configuration is refused; each message names the field.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum EnvError {
+    /// The control period is not positive.
+    #[error("control_dt must be positive, got {0}")]
+    ControlDt(Real),
+    /// The physics step is not positive or longer than the control period.
+    #[error("physics.dt must be positive and at most control_dt")]
+    PhysicsDt,
+    /// A noise deviation is wrong.
+    #[error(transparent)]
+    Noise(#[from] NoiseError),
+    /// The depth camera is misconfigured.
+    #[error("camera: {0}")]
+    Camera(#[from] DepthCameraError),
+    /// A robot parameter is wrong.
+    #[error(transparent)]
+    Robot(#[from] RobotParamsError),
 }

@@ -5,10 +5,16 @@
 //! the reward, and whether the episode terminated (end point reached, or the simulation
 //! diverged) or was truncated (step limit).
 
+pub mod actuation;
 pub mod config;
+pub mod end;
+pub mod environment;
 pub mod layout;
 
-pub use config::{EnvConfig, RewardWeights};
+pub use actuation::{Action, Actuation};
+pub use config::{EnvConfig, EnvError, RewardWeights};
+pub use end::EndReason;
+pub use environment::{ActionSpace, Environment, ResetNeeded};
 pub use layout::{StateSet, KINEMATIC_LEN};
 
 use crate::robot::layout::{NUM_ACTUATORS, NUM_WHEELS};
@@ -21,33 +27,8 @@ use rand_chacha::ChaCha8Rng;
 use rapier3d::math::{Real, Vector};
 use serde::Serialize;
 
-/// An action: one value per actuator in [`crate::robot::ACTUATOR_NAMES`] order.
-pub type Action = [Real; NUM_ACTUATORS];
-
-/// Why an episode ended.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EndReason {
-    /// The front module reached the end point.
-    Success,
-    /// The step limit was reached.
-    StepLimit,
-    /// The simulation diverged (the text says how).
-    Diverged(String),
-}
-
-impl std::fmt::Display for EndReason {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            EndReason::Success => write!(f, "success"),
-            EndReason::StepLimit => write!(f, "step limit"),
-            EndReason::Diverged(why) => write!(f, "diverged: {why}"),
-        }
-    }
-}
-
 /// Diagnostics returned with every observation.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Info {
     /// Progress d: arclength of the front module along the centerline (m).
     pub progress_m: Real,
@@ -65,6 +46,15 @@ pub struct Info {
     pub clamped: [bool; 2],
     /// Why the episode ended, once it has.
     pub end: Option<EndReason>,
+    /// What went wrong, for an episode that diverged (how and where).
+    pub end_detail: Option<String>,
+}
+
+impl Info {
+    /// Whether the episode ended at the end point.
+    pub fn succeeded(&self) -> bool {
+        self.end == Some(EndReason::Success)
+    }
 }
 
 /// The result of one `step`.
@@ -96,11 +86,12 @@ pub struct Env {
     steps: u32,
     max_steps: u32,
     ended: Option<EndReason>,
+    end_detail: Option<String>,
 }
 
 impl Env {
     /// An environment over `scenario`; fails with a message when the config is invalid.
-    pub fn new(scenario: Scenario, config: EnvConfig) -> Result<Self, String> {
+    pub fn new(scenario: Scenario, config: EnvConfig) -> Result<Self, EnvError> {
         config.validate()?;
         let camera = DepthCamera::new(config.camera)?;
         let max_steps = config.max_steps.unwrap_or(scenario.episode.max_steps);
@@ -118,6 +109,7 @@ impl Env {
             steps: 0,
             max_steps,
             ended: None,
+            end_detail: None,
         })
     }
 
@@ -139,18 +131,6 @@ impl Env {
     /// The simulated world of the current episode (after `reset`).
     pub fn world(&self) -> Option<&World> {
         self.world.as_ref()
-    }
-
-    /// Sets the control mode of every actuator, in action order (wheels stay in velocity
-    /// mode); takes effect from the next step. `reset` restores the paper's Table I modes.
-    pub fn set_control_modes(&mut self, modes: &[ControlMode; NUM_ACTUATORS]) {
-        if self.world.is_none() {
-            self.reset(0);
-        }
-        let world = self.world.as_mut().expect("world exists after reset");
-        for (i, m) in modes.iter().enumerate() {
-            world.robot.set_mode(i, *m);
-        }
     }
 
     /// The control mode of every actuator, in action order.
@@ -185,11 +165,13 @@ impl Env {
         self.rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5049_5241_5445);
         self.steps = 0;
         self.ended = None;
+        self.end_detail = None;
         let d = self.progress();
         self.d0 = d;
         self.d_prev = d;
         if let Err(e) = self.world_ref().check() {
-            self.ended = Some(EndReason::Diverged(format!("bad start pose: {e}")));
+            self.ended = Some(EndReason::Diverged);
+            self.end_detail = Some(format!("bad start pose: {e}"));
         }
         let obs = self.observe();
         (obs, self.info())
@@ -208,24 +190,26 @@ impl Env {
         w.network.project(p).s
     }
 
-    /// Applies `action` for one control period.
-    pub fn step(&mut self, action: &Action) -> Step {
-        if self.world.is_none() {
-            self.reset(0);
-        }
+    /// Drives the robot with `actuation` (its modes, then its set-points) for one control
+    /// period; an error before the first `reset`.
+    pub fn step(&mut self, actuation: &Actuation) -> Result<Step, ResetNeeded> {
+        let world = self.world.as_mut().ok_or(ResetNeeded)?;
         if self.ended.is_none() {
             let substeps = self.config.substeps();
-            let world = self.world.as_mut().expect("world exists after reset");
-            world.set_action(action);
+            for (i, m) in actuation.modes.iter().enumerate() {
+                world.robot.set_mode(i, *m);
+            }
+            world.set_action(&actuation.action);
             let outcome = (0..substeps)
                 .try_for_each(|_| world.step())
                 .and_then(|()| world.check());
             if let Err(e) = outcome {
-                self.ended = Some(EndReason::Diverged(e.to_string()));
+                self.ended = Some(EndReason::Diverged);
+                self.end_detail = Some(e.to_string());
             }
             self.steps += 1;
         }
-        let diverged = matches!(self.ended, Some(EndReason::Diverged(_)));
+        let diverged = self.ended == Some(EndReason::Diverged);
         let d = if diverged {
             self.d_prev
         } else {
@@ -249,18 +233,15 @@ impl Env {
             }
         }
         let obs = self.observe();
-        let terminated = matches!(
-            self.ended,
-            Some(EndReason::Success) | Some(EndReason::Diverged(_))
-        );
-        let truncated = matches!(self.ended, Some(EndReason::StepLimit));
-        Step {
+        let terminated = self.ended.is_some_and(EndReason::is_terminal);
+        let truncated = self.ended == Some(EndReason::StepLimit);
+        Ok(Step {
             obs,
             reward: if reward.is_finite() { reward } else { 0.0 },
             terminated,
             truncated,
             info: self.info_with(forces),
-        }
+        })
     }
 
     /// Cosine between the camera's viewing axis and the pipe's tangent at the camera.
@@ -287,7 +268,8 @@ impl Env {
             sim_time_s: w.time,
             wheel_forces_n: forces,
             clamped: readings::clamp_state(&forces),
-            end: self.ended.clone(),
+            end: self.ended,
+            end_detail: self.end_detail.clone(),
         }
     }
 
@@ -357,5 +339,28 @@ impl Env {
             }
         }
         obs
+    }
+}
+
+/// The robot's own environment: one step is one control period under an [`Actuation`].
+impl Environment for Env {
+    type Action = Actuation;
+
+    fn observation_len(&self) -> usize {
+        Env::observation_len(self)
+    }
+
+    fn action_space(&self) -> ActionSpace {
+        ActionSpace::Continuous {
+            mask: vec![true; NUM_ACTUATORS],
+        }
+    }
+
+    fn reset(&mut self, seed: u64) -> (Vec<Real>, Info) {
+        Env::reset(self, seed)
+    }
+
+    fn step(&mut self, action: &Actuation) -> Result<Step, ResetNeeded> {
+        Env::step(self, action)
     }
 }

@@ -3,5 +3,5 @@
 pub mod network;
 pub mod segment;
 
-pub use network::{PipeNetwork, Projection, DIAMETER_RANGE};
+pub use network::{NetworkError, PipeNetwork, Projection, DIAMETER_RANGE};
 pub use segment::{direction_name, CenterlineFrame, PlacedSegment, SegmentShape, SegmentSpec};

@@ -116,7 +116,7 @@ impl PipeNetwork {
             return Projection {
                 segment: 0,
                 s: p.x,
-                lateral: (p.y * p.y + p.z * p.z).sqrt(),
+                lateral: p.with_x(0.0).length(),
                 tangent: Vector::X,
                 point: Vector::new(p.x, 0.0, 0.0),
             };
@@ -143,22 +143,21 @@ impl PipeNetwork {
     }
 
     /// Checks the network can be built and simulated; returns what is wrong otherwise.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), NetworkError> {
         let (lo, hi) = DIAMETER_RANGE;
         if !(self.diameter >= lo - 1e-6 && self.diameter <= hi + 1e-6) {
-            return Err(format!(
-                "diameter {} m is outside the supported {lo}..{hi} m",
-                self.diameter
-            ));
+            return Err(NetworkError::Diameter {
+                diameter: self.diameter,
+            });
         }
         if self.specs.is_empty() {
-            return Err("the network has no segments".into());
+            return Err(NetworkError::NoSegments);
         }
-        for (i, spec) in self.specs.iter().enumerate() {
+        for (segment, spec) in self.specs.iter().enumerate() {
             match *spec {
                 SegmentSpec::Straight { length } => {
                     if !(length.is_finite() && length > 0.0) {
-                        return Err(format!("segment {i}: straight length {length} must be > 0"));
+                        return Err(NetworkError::StraightLength { segment, length });
                     }
                 }
                 SegmentSpec::Bend {
@@ -166,12 +165,10 @@ impl PipeNetwork {
                     direction_deg,
                 } => {
                     if !(radius_d.is_finite() && (1.0..=4.0).contains(&radius_d)) {
-                        return Err(format!(
-                            "segment {i}: bend radius_d {radius_d} must be between 1 and 4 (times D)"
-                        ));
+                        return Err(NetworkError::BendRadius { segment, radius_d });
                     }
                     if !direction_deg.is_finite() {
-                        return Err(format!("segment {i}: bend direction_deg must be finite"));
+                        return Err(NetworkError::BendDirection { segment });
                     }
                 }
             }
@@ -179,10 +176,53 @@ impl PipeNetwork {
         let first_straight = matches!(self.specs.first(), Some(SegmentSpec::Straight { .. }));
         let last_straight = matches!(self.specs.last(), Some(SegmentSpec::Straight { .. }));
         if !first_straight || !last_straight {
-            return Err("a network must start and end with a straight segment".into());
+            return Err(NetworkError::Ends);
         }
         Ok(())
     }
+}
+
+/// Why a network cannot be built or simulated.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum NetworkError {
+    /// The inner diameter lies outside [`DIAMETER_RANGE`].
+    #[error(
+        "diameter {diameter} m is outside the supported {}..{} m",
+        DIAMETER_RANGE.0,
+        DIAMETER_RANGE.1
+    )]
+    Diameter {
+        /// The diameter given (m).
+        diameter: Real,
+    },
+    /// The network has no segments.
+    #[error("the network has no segments")]
+    NoSegments,
+    /// A straight's length is not positive.
+    #[error("segment {segment}: straight length {length} must be > 0")]
+    StraightLength {
+        /// Index of the segment.
+        segment: usize,
+        /// The length given (m).
+        length: Real,
+    },
+    /// A bend's radius is outside 1..4 diameters.
+    #[error("segment {segment}: bend radius_d {radius_d} must be between 1 and 4 (times D)")]
+    BendRadius {
+        /// Index of the segment.
+        segment: usize,
+        /// The radius given (multiples of D).
+        radius_d: Real,
+    },
+    /// A bend's direction is not a finite angle.
+    #[error("segment {segment}: bend direction_deg must be finite")]
+    BendDirection {
+        /// Index of the segment.
+        segment: usize,
+    },
+    /// The first or the last segment is a bend.
+    #[error("a network must start and end with a straight segment")]
+    Ends,
 }
 
 #[cfg(test)]
@@ -236,7 +276,7 @@ mod tests {
     #[test]
     fn validation_names_the_problem() {
         let bad = PipeNetwork::new(0.2, vec![SegmentSpec::Straight { length: 1.0 }]);
-        assert!(bad.validate().unwrap_err().contains("diameter"));
+        assert!(bad.validate().unwrap_err().to_string().contains("diameter"));
         let bad = PipeNetwork::new(
             0.1,
             vec![SegmentSpec::Bend {
@@ -244,6 +284,6 @@ mod tests {
                 direction_deg: 0.0,
             }],
         );
-        assert!(bad.validate().unwrap_err().contains("straight"));
+        assert!(bad.validate().unwrap_err().to_string().contains("straight"));
     }
 }

@@ -4,6 +4,8 @@
 //! 80 to 125 mm). Sources of the values are given per field; where no datasheet exists the
 //! value is an engineering estimate in the range a small geared DC-motor robot would have.
 
+use super::actuators;
+use super::layout::{ActuatorKind, ACTUATOR_KINDS};
 use rapier3d::math::Real;
 use serde::{Deserialize, Serialize};
 
@@ -143,6 +145,13 @@ impl RobotParams {
         2.0 * (self.nose_length + self.apex_length + self.middle_length + self.wheel_radius)
     }
 
+    /// The range `[min, max]` (rad) that position mode maps −1..1 onto for the actuator at
+    /// action index `i`, or `None` for a wheel (wheels take speeds only).
+    pub fn position_range(&self, i: usize) -> Option<[Real; 2]> {
+        let lim = actuators::limits(self, i);
+        (ACTUATOR_KINDS[i] != ActuatorKind::Wheel).then_some([lim.min_pos, lim.max_pos])
+    }
+
     /// Distance from a wheel's contact point to its module's axis (m).
     pub fn wheel_reach(&self) -> Real {
         self.wheel_radius + self.wheel_offset
@@ -164,7 +173,7 @@ impl RobotParams {
     }
 
     /// Checks the parameters are physically meaningful; names the first bad field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), RobotParamsError> {
         let positive = [
             ("nose_length", self.nose_length),
             ("apex_length", self.apex_length),
@@ -176,9 +185,9 @@ impl RobotParams {
             ("camera_mass", self.camera_mass),
             ("wheel_friction", self.wheel_friction),
         ];
-        for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("robot.{name} must be a positive number, got {v}"));
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(RobotParamsError::NotPositive { field, value });
             }
         }
         if self
@@ -186,33 +195,63 @@ impl RobotParams {
             .iter()
             .any(|m| !(m.is_finite() && *m > 0.0))
         {
-            return Err("robot.module_mass: every mass must be positive".into());
+            return Err(RobotParamsError::ModuleMass);
         }
         if !(self.wheel_offset.is_finite() && self.wheel_offset >= 0.0) {
-            return Err("robot.wheel_offset must be zero or positive".into());
+            return Err(RobotParamsError::WheelOffset);
         }
         if self.wheel_reach() <= self.body_radius {
-            return Err(
-                "robot.wheel_radius + robot.wheel_offset must exceed robot.body_radius".into(),
-            );
+            return Err(RobotParamsError::WheelInsideBody);
         }
-        for (name, a) in [
+        for (actuator, a) in [
             ("bending", self.bending),
             ("rotation", self.rotation),
             ("camera", self.camera),
             ("wheel", self.wheel),
         ] {
             if !(a.max_speed > 0.0 && a.max_torque > 0.0 && a.stiffness > 0.0 && a.max_lead > 0.0) {
-                return Err(format!(
-                    "robot.{name}: speed, torque, stiffness and lead must be positive"
-                ));
+                return Err(RobotParamsError::ActuatorNotPositive { actuator });
             }
             if a.min_pos >= a.max_pos {
-                return Err(format!("robot.{name}: min_pos must be below max_pos"));
+                return Err(RobotParamsError::ActuatorRange { actuator });
             }
         }
         Ok(())
     }
+}
+
+/// Why robot parameters are refused; each message names the field.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RobotParamsError {
+    /// A length, mass, inertia or friction is not a positive number.
+    #[error("robot.{field} must be a positive number, got {value}")]
+    NotPositive {
+        /// The field's name.
+        field: &'static str,
+        /// The value given.
+        value: Real,
+    },
+    /// A module mass is not positive.
+    #[error("robot.module_mass: every mass must be positive")]
+    ModuleMass,
+    /// The wheel offset is negative or not a number.
+    #[error("robot.wheel_offset must be zero or positive")]
+    WheelOffset,
+    /// The wheels do not reach beyond the module shells.
+    #[error("robot.wheel_radius + robot.wheel_offset must exceed robot.body_radius")]
+    WheelInsideBody,
+    /// An actuator's speed, torque, stiffness or lead is not positive.
+    #[error("robot.{actuator}: speed, torque, stiffness and lead must be positive")]
+    ActuatorNotPositive {
+        /// `bending`, `rotation`, `camera` or `wheel`.
+        actuator: &'static str,
+    },
+    /// An actuator's position range is empty.
+    #[error("robot.{actuator}: min_pos must be below max_pos")]
+    ActuatorRange {
+        /// `bending`, `rotation`, `camera` or `wheel`.
+        actuator: &'static str,
+    },
 }
 
 /// The angle θ in (0, π/2) with `length·sin θ + offset·cos θ = rise`, if there is one.
@@ -238,6 +277,24 @@ mod tests {
             assert!(
                 outer < p.bending.max_pos && inner < p.bending.max_pos,
                 "{d}"
+            );
+        }
+    }
+
+    #[test]
+    fn position_ranges_are_the_joints_limits_and_wheels_have_none() {
+        let p = RobotParams::default();
+        assert!((0..6).all(|w| p.position_range(w).is_none()));
+        let j3 = p.position_range(8).unwrap();
+        assert_eq!(j3, [p.rotation.min_pos, p.rotation.max_pos]);
+        assert_eq!(
+            p.position_range(11),
+            Some([p.camera.min_pos, p.camera.max_pos])
+        );
+        for i in [6, 7, 9, 10] {
+            assert_eq!(
+                p.position_range(i),
+                Some([p.bending.min_pos, p.bending.max_pos])
             );
         }
     }

@@ -1,6 +1,8 @@
 //! Scenario errors: every message names the file, the field (as a TOML key path such as
 //! `segments[2].radius_d`) and what is wrong.
 
+use super::ROBOT_LENGTH_M;
+use rapier3d::math::Real;
 use std::ops::Range;
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
@@ -46,6 +48,38 @@ pub enum ScenarioError {
         name: String,
         /// Names of the bundled scenarios.
         available: Vec<String>,
+    },
+}
+
+/// Why a scenario's start does not fit a network.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum StartError {
+    /// `start.bend` names a bend the network does not have.
+    #[error("bend {bend} does not exist: the network has {bends} bend(s)")]
+    NoSuchBend {
+        /// The bend asked for (0-based).
+        bend: usize,
+        /// How many bends the network has.
+        bends: usize,
+    },
+    /// The start leaves less than the robot's length of pipe behind the front module.
+    #[error(
+        "the front module would start at {s:.3} m, but the {ROBOT_LENGTH_M} m robot needs at \
+         least {ROBOT_LENGTH_M} m of pipe behind it"
+    )]
+    TooNearEntry {
+        /// The start arclength (m).
+        s: Real,
+    },
+    /// The start lies beyond the network's end.
+    #[error(
+        "the front module would start at {s:.3} m, beyond the end of the {length:.3} m network"
+    )]
+    BeyondEnd {
+        /// The start arclength (m).
+        s: Real,
+        /// The network's length (m).
+        length: Real,
     },
 }
 

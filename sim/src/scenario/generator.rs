@@ -6,7 +6,7 @@
 //! same generator keeps drawing, so the result is still a function of the seed alone.
 
 use super::schema::{GeneratorSpec, RangeSpec};
-use crate::pipe::{PipeNetwork, SegmentShape, SegmentSpec};
+use crate::pipe::{NetworkError, PipeNetwork, SegmentShape, SegmentSpec};
 use rand::seq::IndexedRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -33,60 +33,104 @@ fn draw(rng: &mut ChaCha8Rng, r: RangeSpec<Real>) -> Real {
     }
 }
 
+/// Why a generator drew no network.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum GeneratorError {
+    /// `diameters_mm` is an empty list.
+    #[error("no diameters to choose from")]
+    NoDiameters,
+    /// `radii_d` is an empty list.
+    #[error("no radii to choose from")]
+    NoRadii,
+    /// `directions` is an empty list.
+    #[error("no directions to choose from")]
+    NoDirections,
+    /// Every draft was invalid or overlapped itself.
+    #[error("no valid network for seed {seed} in {MAX_ATTEMPTS} draws (last: {last})")]
+    Exhausted {
+        /// The seed.
+        seed: u64,
+        /// What was wrong with the last draft.
+        last: DraftProblem,
+    },
+}
+
+/// What was wrong with a drafted network.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum DraftProblem {
+    /// The draft breaks a network rule.
+    #[error(transparent)]
+    Invalid(#[from] NetworkError),
+    /// Two non-adjacent segments come too close (see [`find_self_overlap`]).
+    #[error("segments {0} and {1} overlap")]
+    Overlap(usize, usize),
+}
+
 /// Draws the network of `seed` from generator `g`; `diameter_mm` is used when the generator
 /// lists no diameters. Fails only if [`MAX_ATTEMPTS`] drafts all overlap or are invalid.
-pub fn generate(g: &GeneratorSpec, diameter_mm: Real, seed: u64) -> Result<PipeNetwork, String> {
+pub fn generate(
+    g: &GeneratorSpec,
+    diameter_mm: Real,
+    seed: u64,
+) -> Result<PipeNetwork, GeneratorError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut last_problem = String::new();
-    for _ in 0..MAX_ATTEMPTS {
-        let d_mm = match &g.diameters_mm {
-            Some(ds) => *ds.choose(&mut rng).ok_or("no diameters to choose from")?,
-            None => diameter_mm,
-        };
-        let n_bends = rng.random_range(g.bends.min..=g.bends.max);
-        let mut specs = Vec::with_capacity(2 * n_bends as usize + 1);
-        let lead_in = draw(&mut rng, g.lead_in_m);
-        specs.push(SegmentSpec::Straight { length: lead_in });
-        for i in 0..n_bends {
-            if i > 0 {
-                let length = draw(&mut rng, g.spacing_m);
-                specs.push(SegmentSpec::Straight { length });
-            }
-            let radius_d = *g
-                .radii_d
-                .choose(&mut rng)
-                .ok_or("no radii to choose from")?;
-            let direction = *g
-                .directions
-                .choose(&mut rng)
-                .ok_or("no directions to choose from")?;
-            specs.push(SegmentSpec::Bend {
-                radius_d,
-                direction_deg: direction.deg(),
-            });
+    let mut outcome = draft(g, diameter_mm, &mut rng)?;
+    for _ in 1..MAX_ATTEMPTS {
+        if outcome.is_ok() {
+            break;
         }
-        let lead_out = draw(&mut rng, g.lead_out_m);
-        if n_bends == 0 {
-            // A single straight pipe: lead-in and lead-out merge.
-            specs[0] = SegmentSpec::Straight {
-                length: lead_in + lead_out,
-            };
-        } else {
-            specs.push(SegmentSpec::Straight { length: lead_out });
-        }
-        let net = PipeNetwork::new(d_mm / 1000.0, specs);
-        if let Err(e) = net.validate() {
-            last_problem = e;
-            continue;
-        }
-        match find_self_overlap(&net) {
-            None => return Ok(net),
-            Some((a, b)) => last_problem = format!("segments {a} and {b} overlap"),
-        }
+        outcome = draft(g, diameter_mm, &mut rng)?;
     }
-    Err(format!(
-        "no valid network for seed {seed} in {MAX_ATTEMPTS} draws (last: {last_problem})"
-    ))
+    outcome.map_err(|last| GeneratorError::Exhausted { seed, last })
+}
+
+/// Draws one network from `rng`: the network, or what is wrong with it (outer error: the
+/// generator has nothing to draw from).
+fn draft(
+    g: &GeneratorSpec,
+    diameter_mm: Real,
+    rng: &mut ChaCha8Rng,
+) -> Result<Result<PipeNetwork, DraftProblem>, GeneratorError> {
+    let d_mm = match &g.diameters_mm {
+        Some(ds) => *ds.choose(rng).ok_or(GeneratorError::NoDiameters)?,
+        None => diameter_mm,
+    };
+    let n_bends = rng.random_range(g.bends.min..=g.bends.max);
+    let mut specs = Vec::with_capacity(2 * n_bends as usize + 1);
+    let lead_in = draw(rng, g.lead_in_m);
+    specs.push(SegmentSpec::Straight { length: lead_in });
+    for i in 0..n_bends {
+        if i > 0 {
+            let length = draw(rng, g.spacing_m);
+            specs.push(SegmentSpec::Straight { length });
+        }
+        let radius_d = *g.radii_d.choose(rng).ok_or(GeneratorError::NoRadii)?;
+        let direction = *g
+            .directions
+            .choose(rng)
+            .ok_or(GeneratorError::NoDirections)?;
+        specs.push(SegmentSpec::Bend {
+            radius_d,
+            direction_deg: direction.deg(),
+        });
+    }
+    let lead_out = draw(rng, g.lead_out_m);
+    if n_bends == 0 {
+        // A single straight pipe: lead-in and lead-out merge.
+        specs[0] = SegmentSpec::Straight {
+            length: lead_in + lead_out,
+        };
+    } else {
+        specs.push(SegmentSpec::Straight { length: lead_out });
+    }
+    let net = PipeNetwork::new(d_mm / 1000.0, specs);
+    if let Err(e) = net.validate() {
+        return Ok(Err(DraftProblem::Invalid(e)));
+    }
+    Ok(match find_self_overlap(&net) {
+        None => Ok(net),
+        Some((a, b)) => Err(DraftProblem::Overlap(a, b)),
+    })
 }
 
 /// Finds two non-adjacent segments of `net` whose centerlines come closer than

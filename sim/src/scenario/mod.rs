@@ -30,8 +30,8 @@ pub mod schema;
 mod validate;
 
 pub use bundled::{bundled, bundled_names, find};
-pub use error::ScenarioError;
-pub use generator::{find_self_overlap, overlap_clearance};
+pub use error::{ScenarioError, StartError};
+pub use generator::{find_self_overlap, overlap_clearance, DraftProblem, GeneratorError};
 pub use schema::{
     Direction, EpisodeSpec, Expectation, GeneratorSpec, RangeSpec, StartSpec, DEFAULT_MAX_STEPS,
     DEFAULT_START_S,
@@ -135,15 +135,15 @@ impl Scenario {
 
     /// The start arclength on `net`, or why it does not fit: the named bend must exist and
     /// the start must lie in `[ROBOT_LENGTH_M, net.length()]`.
-    pub fn check_start(&self, net: &PipeNetwork) -> Result<Real, String> {
+    pub fn check_start(&self, net: &PipeNetwork) -> Result<Real, StartError> {
         let s = match self.start.bend {
             None => self.start.offset_m.unwrap_or(DEFAULT_START_S),
             Some(k) => {
                 let Some((_, seg)) = net.bends().nth(k) else {
-                    return Err(format!(
-                        "bend {k} does not exist: the network has {} bend(s)",
-                        net.bends().count()
-                    ));
+                    return Err(StartError::NoSuchBend {
+                        bend: k,
+                        bends: net.bends().count(),
+                    });
                 };
                 seg.s_start
                     + self.start.bend_fraction * seg.length()
@@ -151,16 +151,13 @@ impl Scenario {
             }
         };
         if s < ROBOT_LENGTH_M - 1e-5 {
-            return Err(format!(
-                "the front module would start at {s:.3} m, but the {ROBOT_LENGTH_M} m robot needs \
-                 at least {ROBOT_LENGTH_M} m of pipe behind it"
-            ));
+            return Err(StartError::TooNearEntry { s });
         }
         if s > net.length() + 1e-5 {
-            return Err(format!(
-                "the front module would start at {s:.3} m, beyond the end of the {:.3} m network",
-                net.length()
-            ));
+            return Err(StartError::BeyondEnd {
+                s,
+                length: net.length(),
+            });
         }
         Ok(s)
     }

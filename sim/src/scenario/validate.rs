@@ -1,7 +1,7 @@
 //! Turns a parsed [`ScenarioFile`] into a validated [`Scenario`], naming the offending field
 //! of every problem.
 
-use super::error::ScenarioError;
+use super::error::{ScenarioError, StartError};
 use super::generator::{self, find_self_overlap};
 use super::schema::{GeneratorSpec, RangeSpec, ScenarioFile, SegmentEntry, SegmentKind, StartSpec};
 use super::{Scenario, ScenarioKind, DEFAULT_START_S, ROBOT_LENGTH_M};
@@ -112,7 +112,7 @@ pub(crate) fn parse(file: &str, text: &str) -> Res<Scenario> {
     match &scenario.kind {
         ScenarioKind::Static { .. } => {
             let net = scenario.network(0);
-            net.validate().map_err(|m| err("segments", m))?;
+            net.validate().map_err(|e| err("segments", e.to_string()))?;
             if let Some((a, b)) = find_self_overlap(&net) {
                 return Err(err(
                     "segments",
@@ -124,13 +124,13 @@ pub(crate) fn parse(file: &str, text: &str) -> Res<Scenario> {
             }
             scenario
                 .check_start(&net)
-                .map_err(|m| err(start_field(&scenario.start, &m), m))?;
+                .map_err(|e| err(start_field(&scenario.start, &e), e.to_string()))?;
         }
         ScenarioKind::Dynamic(g) => {
             check_dynamic_start(file, g, scenario.diameter_mm, &scenario.start)?;
             for seed in 0..CHECKED_SEEDS {
                 generator::generate(g, scenario.diameter_mm, seed)
-                    .map_err(|m| err("generator", m))?;
+                    .map_err(|e| err("generator", e.to_string()))?;
             }
         }
     }
@@ -138,8 +138,8 @@ pub(crate) fn parse(file: &str, text: &str) -> Res<Scenario> {
 }
 
 /// The start field to blame for a start problem.
-fn start_field(start: &StartSpec, msg: &str) -> &'static str {
-    if msg.contains("does not exist") {
+fn start_field(start: &StartSpec, problem: &StartError) -> &'static str {
+    if matches!(problem, StartError::NoSuchBend { .. }) {
         "start.bend"
     } else if start.offset_m.is_some() {
         "start.offset_m"

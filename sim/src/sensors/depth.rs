@@ -24,10 +24,12 @@
 //! backwards, the last one forwards: the pipe stays open beyond the network), each bend a
 //! quarter torus clipped to its 90° wedge. Rays are intersected exactly (quadratic for
 //! cylinders, quartic for tori, solved in f64 by bracketed Newton iteration between the
-//! critical points of the quartic), and only segments whose bounding volume lies within
-//! range of the camera are tested.
+//! critical points of the quartic; glam's `DVec3` and `DMat3`, the f64 twins of rapier's own
+//! vector types), and only segments whose bounding volume lies within range of the camera are
+//! tested.
 
 use crate::pipe::{PipeNetwork, SegmentShape};
+use glam::{DMat3, DVec3};
 use rapier3d::math::{Pose, Real, Rotation, Vector};
 use serde::{Deserialize, Serialize};
 
@@ -62,38 +64,86 @@ impl Default for DepthCameraConfig {
     }
 }
 
+/// Why a depth camera configuration is refused.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum DepthCameraError {
+    /// The image width or height is zero or above [`MAX_IMAGE_SIDE`].
+    #[error("depth camera {side} {value} must be between 1 and {MAX_IMAGE_SIDE} pixels")]
+    ImageSide {
+        /// `width` or `height`.
+        side: &'static str,
+        /// The size given.
+        value: usize,
+    },
+    /// The horizontal field of view is not strictly between 0 and 180 degrees.
+    #[error("depth camera fov_deg {fov_deg} must be strictly between 0 and 180 degrees")]
+    FieldOfView {
+        /// The field of view given.
+        fov_deg: Real,
+    },
+    /// The aspect ratio makes the vertical field of view reach 179 degrees.
+    #[error(
+        "depth camera vertical field of view {vertical_deg:.1}° (from fov_deg {fov_deg} and \
+         aspect {width}x{height}) must stay below 179 degrees"
+    )]
+    VerticalFieldOfView {
+        /// The vertical field of view that follows.
+        vertical_deg: Real,
+        /// The horizontal field of view given.
+        fov_deg: Real,
+        /// Image width.
+        width: usize,
+        /// Image height.
+        height: usize,
+    },
+    /// The maximum range is not positive.
+    #[error("depth camera range_m {range_m} must be > 0")]
+    Range {
+        /// The range given.
+        range_m: Real,
+    },
+    /// The minimum range is negative or not below the maximum.
+    #[error("depth camera near_m {near_m} must be >= 0 and below range_m {range_m}")]
+    Near {
+        /// The minimum range given.
+        near_m: Real,
+        /// The maximum range.
+        range_m: Real,
+    },
+}
+
 impl DepthCameraConfig {
     /// Checks the configuration; returns what is wrong otherwise.
-    pub fn validate(&self) -> Result<(), String> {
-        for (name, v) in [("width", self.width), ("height", self.height)] {
-            if v == 0 || v > MAX_IMAGE_SIDE {
-                return Err(format!(
-                    "depth camera {name} {v} must be between 1 and {MAX_IMAGE_SIDE} pixels"
-                ));
+    pub fn validate(&self) -> Result<(), DepthCameraError> {
+        for (side, value) in [("width", self.width), ("height", self.height)] {
+            if value == 0 || value > MAX_IMAGE_SIDE {
+                return Err(DepthCameraError::ImageSide { side, value });
             }
         }
         if !(self.fov_deg.is_finite() && self.fov_deg > 0.0 && self.fov_deg < 180.0) {
-            return Err(format!(
-                "depth camera fov_deg {} must be strictly between 0 and 180 degrees",
-                self.fov_deg
-            ));
+            return Err(DepthCameraError::FieldOfView {
+                fov_deg: self.fov_deg,
+            });
         }
-        let vfov = self.vertical_fov_deg();
-        if !(vfov.is_finite() && vfov < 179.0) {
-            return Err(format!(
-                "depth camera vertical field of view {vfov:.1}° (from fov_deg {} and aspect \
-                 {}x{}) must stay below 179 degrees",
-                self.fov_deg, self.width, self.height
-            ));
+        let vertical_deg = self.vertical_fov_deg();
+        if !(vertical_deg.is_finite() && vertical_deg < 179.0) {
+            return Err(DepthCameraError::VerticalFieldOfView {
+                vertical_deg,
+                fov_deg: self.fov_deg,
+                width: self.width,
+                height: self.height,
+            });
         }
         if !(self.range_m.is_finite() && self.range_m > 0.0) {
-            return Err(format!("depth camera range_m {} must be > 0", self.range_m));
+            return Err(DepthCameraError::Range {
+                range_m: self.range_m,
+            });
         }
         if !(self.near_m.is_finite() && self.near_m >= 0.0 && self.near_m < self.range_m) {
-            return Err(format!(
-                "depth camera near_m {} must be >= 0 and below range_m {}",
-                self.near_m, self.range_m
-            ));
+            return Err(DepthCameraError::Near {
+                near_m: self.near_m,
+                range_m: self.range_m,
+            });
         }
         Ok(())
     }
@@ -116,12 +166,12 @@ impl DepthCameraConfig {
 pub struct DepthCamera {
     config: DepthCameraConfig,
     /// Unit ray directions in the camera frame, row-major.
-    rays: Vec<V3>,
+    rays: Vec<DVec3>,
 }
 
 impl DepthCamera {
     /// Builds a camera; fails with the reason if the configuration is invalid.
-    pub fn new(config: DepthCameraConfig) -> Result<Self, String> {
+    pub fn new(config: DepthCameraConfig) -> Result<Self, DepthCameraError> {
         config.validate()?;
         let (w, h) = (config.width, config.height);
         // Half-width of the image plane at unit distance; square pixels.
@@ -132,7 +182,7 @@ impl DepthCamera {
             let v = (row as f64 + 0.5 - h as f64 * 0.5) * pitch;
             for col in 0..w {
                 let u = (col as f64 + 0.5 - w as f64 * 0.5) * pitch;
-                rays.push(V3::new(1.0, -u, -v).normalized());
+                rays.push(DVec3::new(1.0, -u, -v).normalize());
             }
         }
         Ok(Self { config, rays })
@@ -145,7 +195,7 @@ impl DepthCamera {
 
     /// Unit direction of pixel `(row, col)`'s ray in the camera frame.
     pub fn ray_direction(&self, row: usize, col: usize) -> Vector {
-        self.rays[row * self.config.width + col].to_vector()
+        self.rays[row * self.config.width + col].as_vec3()
     }
 
     /// Renders the depth image seen from `camera_pose` (camera frame to world) into `out`
@@ -204,11 +254,11 @@ enum Surface {
 struct SceneSegment {
     surface: Surface,
     /// World-to-local rotation.
-    world_to_local: M3,
+    world_to_local: DMat3,
     /// Origin of the local frame in world coordinates.
-    origin: V3,
+    origin: DVec3,
     /// Bounding sphere in the local frame (tori only; tubes are culled as capsules).
-    sphere_centre: V3,
+    sphere_centre: DVec3,
     sphere_radius: f64,
 }
 
@@ -232,8 +282,8 @@ impl DepthScene {
             .iter()
             .enumerate()
             .map(|(i, seg)| {
-                let world_to_local = M3::from_rotation(seg.pose.rotation).transpose();
-                let origin = V3::from(seg.pose.translation);
+                let world_to_local = rotation_matrix(seg.pose.rotation).transpose();
+                let origin = seg.pose.translation.as_dvec3();
                 match seg.shape {
                     SegmentShape::Straight { length } => {
                         let x_min = if i == 0 { f64::NEG_INFINITY } else { -SEAM_EPS };
@@ -246,7 +296,7 @@ impl DepthScene {
                             surface: Surface::Tube { x_min, x_max },
                             world_to_local,
                             origin,
-                            sphere_centre: V3::ZERO,
+                            sphere_centre: DVec3::ZERO,
                             sphere_radius: 0.0,
                         }
                     }
@@ -257,7 +307,7 @@ impl DepthScene {
                             world_to_local,
                             origin,
                             // Chord midpoint: every centerline point is within bend/√2.
-                            sphere_centre: V3::new(0.5 * bend, 0.0, 0.5 * bend),
+                            sphere_centre: DVec3::new(0.5 * bend, 0.0, 0.5 * bend),
                             sphere_radius: bend * std::f64::consts::FRAC_1_SQRT_2 + radius,
                         }
                     }
@@ -291,7 +341,7 @@ impl DepthScene {
         }
         let pose = Pose::from_parts(origin, Rotation::IDENTITY);
         let view = self.view(&pose, max_dist as f64)?;
-        view.cast(V3::from(dir / len), max_dist as f64)
+        view.cast((dir / len).as_dvec3(), max_dist as f64)
             .map(|t| t as Real)
     }
 
@@ -303,13 +353,13 @@ impl DepthScene {
         if !finite || !range.is_finite() {
             return None;
         }
-        let cam_pos = V3::from(t);
-        let cam_rot = M3::from_rotation(q.normalize());
+        let cam_pos = t.as_dvec3();
+        let cam_rot = rotation_matrix(q.normalize());
         let mut tubes = Vec::with_capacity(self.segments.len());
         let mut tori = Vec::with_capacity(self.segments.len());
         for seg in &self.segments {
-            let o = seg.world_to_local.mul(cam_pos - seg.origin);
-            let rot = seg.world_to_local.matmul(&cam_rot);
+            let o = seg.world_to_local * (cam_pos - seg.origin);
+            let rot = seg.world_to_local * cam_rot;
             match seg.surface {
                 Surface::Tube { x_min, x_max } => {
                     // Capsule around the clipped axis.
@@ -331,7 +381,7 @@ impl DepthScene {
                             dist,
                             ViewSegment {
                                 // Torus maths is centred on the centre of curvature.
-                                o: o - V3::new(0.0, 0.0, bend_radius),
+                                o: o - DVec3::new(0.0, 0.0, bend_radius),
                                 rot,
                                 a: bend_radius,
                                 b: seg.sphere_radius,
@@ -354,9 +404,9 @@ impl DepthScene {
 #[derive(Clone, Copy, Debug)]
 struct ViewSegment {
     /// Camera position in the local frame (for tori: relative to the centre of curvature).
-    o: V3,
+    o: DVec3,
     /// Camera-to-local rotation.
-    rot: M3,
+    rot: DMat3,
     /// Tubes: x_min; tori: bend radius.
     a: f64,
     /// Tubes: x_max; tori: bounding sphere radius.
@@ -372,22 +422,22 @@ struct View {
 
 impl View {
     /// First hit along the camera-frame unit direction `dir` within `max`.
-    fn cast(&self, dir: V3, max: f64) -> Option<f64> {
+    fn cast(&self, dir: DVec3, max: f64) -> Option<f64> {
         let mut best = max;
         let mut hit = false;
         let r = self.radius;
         for s in &self.tubes {
-            let d = s.rot.mul(dir);
+            let d = s.rot * dir;
             if let Some(t) = ray_tube(s.o, d, r, s.a, s.b, best) {
                 best = t;
                 hit = true;
             }
         }
         for s in &self.tori {
-            let d = s.rot.mul(dir);
+            let d = s.rot * dir;
             // Ray vs bounding sphere (centre at (b/2, 0, -b/2) relative to the curvature centre).
             let bend = s.a;
-            let oc = s.o - V3::new(0.5 * bend, 0.0, -0.5 * bend);
+            let oc = s.o - DVec3::new(0.5 * bend, 0.0, -0.5 * bend);
             let half_b = oc.dot(d);
             let c = oc.dot(oc) - s.b * s.b;
             let disc = half_b * half_b - c;
@@ -411,7 +461,7 @@ impl View {
 
 /// First hit `t` in `[0, t_max)` of the ray `o + t·d` with the cylinder `y² + z² = r²`
 /// clipped to `x_min ≤ x ≤ x_max`.
-fn ray_tube(o: V3, d: V3, r: f64, x_min: f64, x_max: f64, t_max: f64) -> Option<f64> {
+fn ray_tube(o: DVec3, d: DVec3, r: f64, x_min: f64, x_max: f64, t_max: f64) -> Option<f64> {
     let a = d.y * d.y + d.z * d.z;
     if a.is_nan() || a < 1e-20 {
         return None;
@@ -437,7 +487,7 @@ fn ray_tube(o: V3, d: V3, r: f64, x_min: f64, x_max: f64, t_max: f64) -> Option<
 /// First hit `t` in `[lo, hi]` of the ray `o + t·d` (|d| = 1, `o` relative to the centre of
 /// curvature) with the torus of centerline radius `bend` and tube radius `r` revolving about
 /// y, clipped to the bend's wedge (x ≥ 0, z ≤ 0 in these coordinates).
-fn ray_torus(o: V3, d: V3, bend: f64, r: f64, lo: f64, hi: f64) -> Option<f64> {
+fn ray_torus(o: DVec3, d: DVec3, bend: f64, r: f64, lo: f64, hi: f64) -> Option<f64> {
     // Shift the origin to the interval start for better conditioning.
     let o = o + d * lo;
     let len = hi - lo;
@@ -537,117 +587,10 @@ fn bracketed_root(
     Some(t)
 }
 
-/// Minimal f64 vector for the intersection maths.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct V3 {
-    x: f64,
-    y: f64,
-    z: f64,
-}
-
-impl V3 {
-    const ZERO: Self = Self::new(0.0, 0.0, 0.0);
-
-    const fn new(x: f64, y: f64, z: f64) -> Self {
-        Self { x, y, z }
-    }
-    fn dot(self, o: Self) -> f64 {
-        self.x * o.x + self.y * o.y + self.z * o.z
-    }
-    fn length(self) -> f64 {
-        self.dot(self).sqrt()
-    }
-    fn normalized(self) -> Self {
-        self * (1.0 / self.length())
-    }
-    fn to_vector(self) -> Vector {
-        Vector::new(self.x as Real, self.y as Real, self.z as Real)
-    }
-}
-
-impl From<Vector> for V3 {
-    fn from(v: Vector) -> Self {
-        Self::new(v.x as f64, v.y as f64, v.z as f64)
-    }
-}
-
-impl std::ops::Add for V3 {
-    type Output = Self;
-    fn add(self, o: Self) -> Self {
-        Self::new(self.x + o.x, self.y + o.y, self.z + o.z)
-    }
-}
-
-impl std::ops::Sub for V3 {
-    type Output = Self;
-    fn sub(self, o: Self) -> Self {
-        Self::new(self.x - o.x, self.y - o.y, self.z - o.z)
-    }
-}
-
-impl std::ops::Mul<f64> for V3 {
-    type Output = Self;
-    fn mul(self, s: f64) -> Self {
-        Self::new(self.x * s, self.y * s, self.z * s)
-    }
-}
-
-/// Minimal f64 3×3 matrix, stored by rows.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct M3 {
-    rows: [V3; 3],
-}
-
-impl M3 {
-    fn from_rotation(q: Rotation) -> Self {
-        let (x, y, z, w) = (q.x as f64, q.y as f64, q.z as f64, q.w as f64);
-        // Normalise in f64 so the matrix is orthonormal to double precision.
-        let n = (x * x + y * y + z * z + w * w).sqrt();
-        let (x, y, z, w) = (x / n, y / n, z / n, w / n);
-        Self {
-            rows: [
-                V3::new(
-                    1.0 - 2.0 * (y * y + z * z),
-                    2.0 * (x * y - w * z),
-                    2.0 * (x * z + w * y),
-                ),
-                V3::new(
-                    2.0 * (x * y + w * z),
-                    1.0 - 2.0 * (x * x + z * z),
-                    2.0 * (y * z - w * x),
-                ),
-                V3::new(
-                    2.0 * (x * z - w * y),
-                    2.0 * (y * z + w * x),
-                    1.0 - 2.0 * (x * x + y * y),
-                ),
-            ],
-        }
-    }
-    fn transpose(&self) -> Self {
-        let [a, b, c] = self.rows;
-        Self {
-            rows: [
-                V3::new(a.x, b.x, c.x),
-                V3::new(a.y, b.y, c.y),
-                V3::new(a.z, b.z, c.z),
-            ],
-        }
-    }
-    fn mul(&self, v: V3) -> V3 {
-        V3::new(
-            self.rows[0].dot(v),
-            self.rows[1].dot(v),
-            self.rows[2].dot(v),
-        )
-    }
-    fn matmul(&self, o: &Self) -> Self {
-        let t = o.transpose();
-        let row = |r: V3| V3::new(r.dot(t.rows[0]), r.dot(t.rows[1]), r.dot(t.rows[2]));
-        Self {
-            rows: [row(self.rows[0]), row(self.rows[1]), row(self.rows[2])],
-        }
-    }
+/// The rotation matrix of `q` in f64, normalised in f64 so that it is orthonormal to double
+/// precision.
+fn rotation_matrix(q: Rotation) -> DMat3 {
+    DMat3::from_quat(q.as_dquat().normalize())
 }
 
 #[cfg(test)]
@@ -1050,7 +993,7 @@ mod tests {
             ),
         ];
         for (cfg, word) in cases {
-            let err = cfg.validate().unwrap_err();
+            let err = cfg.validate().unwrap_err().to_string();
             assert!(err.contains(word), "{cfg:?}: {err}");
             assert!(DepthCamera::new(cfg).is_err());
         }

@@ -4,5 +4,5 @@ pub mod depth;
 pub mod noise;
 pub mod readings;
 
-pub use depth::{DepthCamera, DepthCameraConfig, DepthScene};
-pub use noise::NoiseConfig;
+pub use depth::{DepthCamera, DepthCameraConfig, DepthCameraError, DepthScene};
+pub use noise::{NoiseConfig, NoiseError};

@@ -23,6 +23,19 @@ pub struct NoiseConfig {
     pub depth: Real,
 }
 
+/// Why a noise configuration is refused.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum NoiseError {
+    /// A channel's standard deviation is negative or not a number.
+    #[error("noise.{channel} must be a non-negative number, got {value}")]
+    Deviation {
+        /// The channel's field name.
+        channel: &'static str,
+        /// The deviation given.
+        value: Real,
+    },
+}
+
 impl NoiseConfig {
     /// The same relative level on every channel: `level` × a typical sensor error.
     pub fn scaled(level: Real) -> Self {
@@ -37,7 +50,7 @@ impl NoiseConfig {
     }
 
     /// Checks every deviation is finite and non-negative.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), NoiseError> {
         let all = [
             ("joint_position", self.joint_position),
             ("joint_velocity", self.joint_velocity),
@@ -46,11 +59,9 @@ impl NoiseConfig {
             ("wheel_velocity", self.wheel_velocity),
             ("depth", self.depth),
         ];
-        for (name, v) in all {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!(
-                    "noise.{name} must be a non-negative number, got {v}"
-                ));
+        for (channel, value) in all {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(NoiseError::Deviation { channel, value });
             }
         }
         Ok(())

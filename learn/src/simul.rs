@@ -4,23 +4,23 @@
 //! its own steps (a segment ends with its option, bootstrapped from its value), the master
 //! from its decisions (reward: the sum over the option).
 
-use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::checkpoint::{write_atomic, STATE_FILE, TENSORS_FILE};
+use super::checkpoint::{self, Tensors};
 use super::config::TrainConfig;
 use super::env::{ActionSpace, SimulEnv, TrainEnv};
-use super::learner::{gae, Batch, Fallible, Learner, LossParts};
+use super::error::Fallible;
+use super::learner::{gae, Batch, Learner, LossParts};
 use super::normalizer::Normalizer;
 use super::ppo::{Progress, UpdateStats};
 use super::vec_env::{SlotState, VecEnv};
-use crate::executor::OPTION_STEPS;
-use crate::skill::Skill;
+use pirate_policies::executor::OPTION_STEPS;
+use pirate_policies::skill::Skill;
 
 /// A master decision whose option is still running in one env.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -99,7 +99,7 @@ impl SimulTrainer {
                 SimulEnv::new(&config.env.scenarios, env).map(|e| Box::new(e) as Box<dyn TrainEnv>)
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let obs_len = envs[0].obs_len();
+        let obs_len = envs[0].observation_len();
         let master = Learner::new(
             obs_len,
             depth,
@@ -337,78 +337,39 @@ struct SimulState {
 
 /// Saves an HRL SIMUL run into `dir`.
 pub fn save(t: &SimulTrainer, wall_s: f64, dir: &Path) -> Fallible<()> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let mut tensors = HashMap::new();
-    for (name, l) in t.learners() {
-        for (k, v) in l.net.params.tensors() {
-            tensors.insert(format!("{name}.{k}"), v);
-        }
-        for (k, v) in l.opt.state() {
-            tensors.insert(format!("{name}.adam.{k}"), v);
-        }
-    }
-    write_atomic(&dir.join(TENSORS_FILE), |p| {
-        candle_core::safetensors::save(&tensors, p)
-            .map_err(|e| format!("cannot write {}: {e}", p.display()))
-    })?;
     let learners = t.learners();
+    let mut tensors = Tensors::new();
+    for (name, l) in &learners {
+        checkpoint::put_learner(&mut tensors, &format!("{name}."), l);
+    }
     let state = SimulState {
         config: t.config.clone(),
         progress: t.progress.clone(),
         wall_s,
-        rng: (t.rng.get_seed(), t.rng.get_word_pos()),
+        rng: checkpoint::rng_state(&t.rng),
         norms: learners.iter().map(|(_, l)| l.norm.clone()).collect(),
         adam_steps: learners.iter().map(|(_, l)| l.opt.step).collect(),
         envs: t.envs.state(),
         options: t.options.clone(),
         master_seqs: t.master_seqs.clone(),
     };
-    let json = serde_json::to_string(&state).map_err(|e| e.to_string())?;
-    write_atomic(&dir.join(STATE_FILE), |p| {
-        std::fs::write(p, json).map_err(|e| format!("cannot write {}: {e}", p.display()))
-    })
+    checkpoint::write(dir, &tensors, &state)
 }
 
 /// Loads the HRL SIMUL checkpoint in `dir` into a fresh trainer of the same configuration;
 /// returns the wall time trained so far.
 pub fn load(t: &mut SimulTrainer, dir: &Path) -> Fallible<f64> {
-    let path: PathBuf = dir.join(STATE_FILE);
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let state: SimulState =
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    if !t.config.continues(&state.config) {
-        return Err(format!(
-            "the checkpoint in {} was made with another configuration",
-            dir.display()
-        ));
-    }
-    let tpath = dir.join(TENSORS_FILE);
-    let tensors = candle_core::safetensors::load(&tpath, &candle_core::Device::Cpu)
-        .map_err(|e| format!("cannot read {}: {e}", tpath.display()))?;
+    let (state, tensors, path) = checkpoint::read(dir, &t.config, |s: &SimulState| &s.config)?;
     let names: Vec<String> = t.learners().into_iter().map(|(n, _)| n).collect();
     let mut all: Vec<&mut Learner> = vec![&mut t.master];
     all.extend(t.skills.iter_mut());
     for (i, (name, l)) in names.iter().zip(all).enumerate() {
-        let mine = |prefix: &str| -> HashMap<String, candle_core::Tensor> {
-            tensors
-                .iter()
-                .filter_map(|(k, v)| k.strip_prefix(prefix).map(|k| (k.to_string(), v.clone())))
-                .collect()
-        };
-        l.net
-            .params
-            .load(&mine(&format!("{name}.")))
-            .map_err(|e| format!("{}: {e}", tpath.display()))?;
-        l.opt
-            .load(&mine(&format!("{name}.adam.")), state.adam_steps[i])
-            .map_err(|e| format!("{}: {e}", tpath.display()))?;
+        let prefix = format!("{name}.");
+        checkpoint::take_learner(&tensors, &prefix, l, state.adam_steps[i], &path)?;
         l.norm = state.norms[i].clone();
     }
     t.progress = state.progress;
-    let mut rng = ChaCha8Rng::from_seed(state.rng.0);
-    rng.set_word_pos(state.rng.1);
-    t.rng = rng;
+    t.rng = checkpoint::rng_from(state.rng);
     t.options = state.options;
     t.master_seqs = state.master_seqs;
     t.envs.restore(state.envs)?;
@@ -418,7 +379,7 @@ pub fn load(t: &mut SimulTrainer, dir: &Path) -> Fallible<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learn::run::env_config;
+    use crate::run::env_config;
 
     fn config() -> TrainConfig {
         TrainConfig::from_toml(
@@ -494,7 +455,7 @@ branch = [16]
 
     #[test]
     fn a_resumed_simul_run_makes_the_same_next_update() {
-        let dir = crate::onnx::testing::TempDir::new("simul-resume");
+        let dir = pirate_policies::onnx::testing::TempDir::new("simul-resume");
         let mut a = trainer();
         a.update().unwrap();
         assert!(

@@ -9,7 +9,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::config::TrainConfig;
 use super::env::TrainEnv;
-use super::learner::{gae, Batch, Fallible, Learner, LossParts};
+use super::error::{Fallible, LearnError};
+use super::learner::{gae, Batch, Learner, LossParts};
 use super::vec_env::{EpisodeStats, VecEnv};
 use serde::{Deserialize, Serialize};
 
@@ -129,8 +130,8 @@ impl Trainer {
         depth: Option<(usize, usize)>,
     ) -> Fallible<Learner> {
         config.validate()?;
-        let first = envs.first().ok_or("no environments")?;
-        let (obs_len, space) = (first.obs_len(), first.action_space());
+        let first = envs.first().ok_or(LearnError::NoEnvironments)?;
+        let (obs_len, space) = (first.observation_len(), first.action_space());
         Learner::new(obs_len, depth, space, &config.net, &config.ppo, config.seed)
     }
 
@@ -215,7 +216,7 @@ impl Trainer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learn::toy::{Bandit, PointMass, Target};
+    use crate::toy::{Bandit, PointMass, Target};
     use candle_core::{Device, Tensor};
 
     fn config(extra: &str) -> TrainConfig {
@@ -315,7 +316,7 @@ branch = [32]
 
     #[test]
     fn a_resumed_run_makes_the_same_next_update() {
-        let dir = crate::onnx::testing::TempDir::new("ppo-resume");
+        let dir = pirate_policies::onnx::testing::TempDir::new("ppo-resume");
         let c = config("[ppo]\nlr = 1e-3\ntrain_batch = 60\nminibatch = 20\nepochs = 2");
         let mut a = trainer(c.clone(), || Box::new(PointMass::new()));
         for _ in 0..3 {
@@ -323,13 +324,10 @@ branch = [32]
         }
         // 25-step episodes and 30-step batches: the envs are mid-episode here.
         assert!(a.envs.state().iter().any(|s| !s.actions.is_empty()));
-        crate::learn::checkpoint::save(&a, 1.5, dir.path()).unwrap();
+        crate::checkpoint::save(&a, 1.5, dir.path()).unwrap();
         let next_a = a.update().unwrap();
         let mut b = trainer(c.clone(), || Box::new(PointMass::new()));
-        assert_eq!(
-            crate::learn::checkpoint::load(&mut b, dir.path()).unwrap(),
-            1.5
-        );
+        assert_eq!(crate::checkpoint::load(&mut b, dir.path()).unwrap(), 1.5);
         let next_b = b.update().unwrap();
         let (pa, pb) = (
             a.learner.net.params.tensors(),
@@ -348,7 +346,11 @@ branch = [32]
         let mut other = c;
         other.seed = 4;
         let mut d = trainer(other, || Box::new(PointMass::new()));
-        let err = crate::learn::checkpoint::load(&mut d, dir.path()).unwrap_err();
-        assert!(err.contains("another configuration"), "{err}");
+        let err = crate::checkpoint::load(&mut d, dir.path()).unwrap_err();
+        assert!(
+            matches!(err, LearnError::CheckpointMismatch { .. }),
+            "{err}"
+        );
+        assert!(err.to_string().contains("another configuration"), "{err}");
     }
 }

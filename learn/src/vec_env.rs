@@ -7,7 +7,10 @@ use std::thread::JoinHandle;
 
 use serde::{Deserialize, Serialize};
 
-use super::env::{EnvStep, TrainEnv};
+use pirate_sim::env::{ResetNeeded, Step};
+
+use super::env::TrainEnv;
+use super::error::{Fallible, LearnError};
 
 /// Statistics of a finished episode.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -75,19 +78,18 @@ impl Slot {
         self.state.actions.clear();
         self.reward = 0.0;
         let seed = episode_seed(self.run_seed, self.offset, self.index, self.state.episode);
-        self.obs = self.env.reset(seed);
+        self.obs = self.env.reset(seed).0;
         self.obs.clone()
     }
 
     fn step(&mut self, action: Vec<f32>) -> Stepped {
-        let EnvStep {
+        let Step {
             obs,
             reward,
             terminated,
             truncated,
-            distance_m,
-            success,
-        } = self.env.step(&action);
+            info,
+        } = self.env.step(&action).unwrap_or_else(never_unreset);
         self.state.actions.push(action);
         self.reward += reward;
         if !(terminated || truncated) {
@@ -103,8 +105,8 @@ impl Slot {
         let episode = EpisodeStats {
             reward: self.reward,
             steps: self.state.actions.len() as u32,
-            distance_m,
-            success,
+            distance_m: info.progress_m,
+            success: info.succeeded(),
         };
         Stepped {
             obs: self.begin(),
@@ -117,16 +119,21 @@ impl Slot {
 
     fn restore(&mut self, state: SlotState) -> Vec<f32> {
         let seed = episode_seed(self.run_seed, self.offset, self.index, state.episode);
-        self.obs = self.env.reset(seed);
+        self.obs = self.env.reset(seed).0;
         self.reward = 0.0;
         for a in &state.actions {
-            let s = self.env.step(a);
+            let s = self.env.step(a).unwrap_or_else(never_unreset);
             self.reward += s.reward;
             self.obs = s.obs;
         }
         self.state = state;
         self.obs.clone()
     }
+}
+
+/// A slot's env is reset by `begin` before its first step, so it is never stepped unreset.
+fn never_unreset(e: ResetNeeded) -> Step {
+    unreachable!("a slot begins its episode before stepping: {e}")
 }
 
 enum Request {
@@ -157,7 +164,7 @@ pub struct VecEnv {
 impl VecEnv {
     /// Starts one worker per env and begins each env's first episode.
     pub fn new(envs: Vec<Box<dyn TrainEnv>>, run_seed: u64, offset: u64) -> Self {
-        let obs_len = envs.first().map_or(0, |e| e.obs_len());
+        let obs_len = envs.first().map_or(0, |e| e.observation_len());
         let mut workers = Vec::new();
         let mut obs = Vec::new();
         for (index, env) in envs.into_iter().enumerate() {
@@ -270,13 +277,12 @@ impl VecEnv {
     }
 
     /// Rebuilds every env's running episode from [`VecEnv::state`]'s output.
-    pub fn restore(&mut self, states: Vec<SlotState>) -> Result<(), String> {
+    pub fn restore(&mut self, states: Vec<SlotState>) -> Fallible<()> {
         if states.len() != self.workers.len() {
-            return Err(format!(
-                "the checkpoint has {} envs, the run {}",
-                states.len(),
-                self.workers.len()
-            ));
+            return Err(LearnError::CheckpointEnvs {
+                saved: states.len(),
+                running: self.workers.len(),
+            });
         }
         for (w, s) in self.workers.iter().zip(states) {
             w.tx.send(Request::Restore(s)).expect("env worker alive");

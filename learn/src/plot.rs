@@ -8,50 +8,27 @@ use std::sync::OnceLock;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
+use super::curve::{self, CURVE_FILE};
+use super::error::{Fallible, FontError, LearnError};
+
 /// Where the plot's font is looked for (Debian `fonts-dejavu-core`).
 pub const FONT_PATHS: [&str; 2] = [
     "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
     "/usr/share/fonts/TTF/DejaVuSans.ttf",
 ];
 
-fn register_font() -> Result<(), String> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
-    DONE.get_or_init(|| {
+/// Registers the DejaVu font with plotters, once per process.
+fn register_font() -> Result<(), FontError> {
+    static DONE: OnceLock<Result<(), FontError>> = OnceLock::new();
+    *DONE.get_or_init(|| {
         let bytes = FONT_PATHS
             .iter()
             .find_map(|p| std::fs::read(p).ok())
-            .ok_or_else(|| {
-                format!(
-                    "no font for the plot: install fonts-dejavu-core ({})",
-                    FONT_PATHS[0]
-                )
-            })?;
+            .ok_or(FontError::Missing)?;
         let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
         plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-            .map_err(|_| "the DejaVu font could not be read".to_string())
+            .map_err(|_| FontError::Unreadable)
     })
-    .clone()
-}
-
-/// One curve's points: `(steps, value)` per update, from a `curve.csv`.
-pub fn read_curve(path: &Path, column: &str) -> Result<Vec<(f64, f64)>, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let find = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or_else(|| format!("{}: no column `{name}`", path.display()))
-    };
-    let (xs, ys) = (find("steps")?, find(column)?);
-    Ok(lines
-        .filter_map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            Some((f.get(xs)?.parse().ok()?, f.get(ys)?.parse().ok()?))
-        })
-        .collect())
 }
 
 /// Mean and std over runs, update by update, as far as the shortest run goes.
@@ -77,15 +54,15 @@ pub struct Group {
 }
 
 /// Draws `column` of every group (mean ± std over its runs) against steps into `out`.
-pub fn plot(groups: &[Group], column: &str, title: &str, out: &Path) -> Result<(), String> {
+pub fn plot(groups: &[Group], column: &str, title: &str, out: &Path) -> Fallible<()> {
     register_font()?;
     let mut series = Vec::new();
     for g in groups {
         let runs = g
             .runs
             .iter()
-            .map(|r| read_curve(&r.join(super::run::CURVE_FILE), column))
-            .collect::<Result<Vec<_>, _>>()?;
+            .map(|r| curve::read_column(&r.join(CURVE_FILE), column))
+            .collect::<Fallible<Vec<_>>>()?;
         series.push((g.label.clone(), mean_std(&runs)));
     }
     let points = series.iter().flat_map(|(_, s)| s.iter());
@@ -96,7 +73,9 @@ pub fn plot(groups: &[Group], column: &str, title: &str, out: &Path) -> Result<(
         y_max = y_max.max(m + s);
     }
     if !y_min.is_finite() {
-        return Err(format!("no `{column}` values to plot"));
+        return Err(LearnError::NothingToPlot {
+            column: column.to_string(),
+        });
     }
     if y_max - y_min < 1e-6 {
         y_max += 0.5;
@@ -142,7 +121,10 @@ pub fn plot(groups: &[Group], column: &str, title: &str, out: &Path) -> Result<(
         root.present()?;
         Ok(())
     };
-    draw().map_err(|e| format!("cannot draw {}: {e}", out.display()))
+    draw().map_err(|e| LearnError::Draw {
+        path: out.to_path_buf(),
+        message: e.to_string(),
+    })
 }
 
 #[cfg(test)]

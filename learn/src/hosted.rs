@@ -3,11 +3,12 @@
 //! trained skill, the step is the learner's. The states the skill sees are the ones it meets
 //! when composed, and the host's own skill labels each of them for behaviour cloning.
 
-use pirate_sim::env::EnvConfig;
+use pirate_sim::env::{EnvConfig, Environment, Info, ResetNeeded, Step};
 
-use super::env::{outcome, step_as, to_action, ActionSpace, EnvStep, Pipes, TrainEnv};
-use crate::policy::{Context, Policy};
-use crate::skill::Skill;
+use super::env::{step_as, to_action, ActionSpace, Pipes, TrainEnv};
+use super::error::Fallible;
+use pirate_policies::policy::{Context, Policy};
+use pirate_policies::skill::Skill;
 
 /// Tries with fresh seeds before a reset gives up on reaching the trained skill.
 const RESET_TRIES: u64 = 20;
@@ -17,7 +18,7 @@ enum Handover {
     /// The trained skill acts next; the rewards the host collected on the way.
     Skill(f32),
     /// The episode ended under the host, with the step that ended it (rewards summed).
-    Ended(EnvStep),
+    Ended(Step),
 }
 
 /// The trained skill within tasks run by `host` (a hierarchical agent).
@@ -37,7 +38,7 @@ impl HostedSkillEnv {
         config: &EnvConfig,
         host: Box<dyn Policy>,
         skill: Skill,
-    ) -> Result<Self, String> {
+    ) -> Fallible<Self> {
         Ok(Self {
             pipes: Pipes::new(scenarios, config)?,
             host,
@@ -65,35 +66,41 @@ impl HostedSkillEnv {
                 }
             };
             if command.skill == Some(self.skill) {
-                self.label = command.action.to_vec();
+                self.label = command.action().to_vec();
                 return Handover::Skill(reward);
             }
-            let step = step_as(self.pipes.env_mut(), command.skill, &command.action);
+            let step = match step_as(self.pipes.env_mut(), command.skill, command.action()) {
+                Ok(step) => step,
+                Err(e) => {
+                    tracing::warn!("host agent could not step, the episode ends: {e}");
+                    return Handover::Ended(self.end_now(reward));
+                }
+            };
             reward += step.reward;
             self.obs.clone_from(&step.obs);
             if step.terminated || step.truncated {
-                return Handover::Ended(EnvStep { reward, ..step });
+                return Handover::Ended(Step { reward, ..step });
             }
         }
     }
 
     /// A terminal step at the current state (the host could not go on).
-    fn end_now(&mut self, reward: f32) -> EnvStep {
+    fn end_now(&mut self, reward: f32) -> Step {
         self.over = true;
-        let (distance_m, success) = outcome(&self.pipes.env().info());
-        EnvStep {
+        Step {
             obs: self.obs.clone(),
             reward,
             terminated: true,
             truncated: false,
-            distance_m,
-            success,
+            info: self.pipes.env().info(),
         }
     }
 }
 
-impl TrainEnv for HostedSkillEnv {
-    fn obs_len(&self) -> usize {
+impl Environment for HostedSkillEnv {
+    type Action = [f32];
+
+    fn observation_len(&self) -> usize {
         self.pipes.env().observation_len()
     }
 
@@ -103,49 +110,47 @@ impl TrainEnv for HostedSkillEnv {
         }
     }
 
-    fn reset(&mut self, seed: u64) -> Vec<f32> {
+    fn reset(&mut self, seed: u64) -> (Vec<f32>, Info) {
         for k in 0..RESET_TRIES {
             let s = seed.wrapping_add(k.wrapping_mul(0x1_0000_0000));
-            self.obs = self.pipes.reset(s);
+            self.obs = self.pipes.reset(s).0;
             self.host.reset(s);
             self.over = false;
             if let Handover::Skill(_) = self.advance() {
-                return self.obs.clone();
+                return (self.obs.clone(), self.pipes.env().info());
             }
         }
         tracing::warn!("no episode from seed {seed} reached {}", self.skill.name());
         self.over = true;
-        self.obs.clone()
+        (self.obs.clone(), self.pipes.env().info())
     }
 
-    fn step(&mut self, values: &[f32]) -> EnvStep {
+    fn step(&mut self, values: &[f32]) -> Result<Step, ResetNeeded> {
         if self.over {
-            return self.end_now(0.0);
+            return Ok(self.end_now(0.0));
         }
-        let step = step_as(self.pipes.env_mut(), Some(self.skill), &to_action(values));
+        let step = step_as(self.pipes.env_mut(), Some(self.skill), &to_action(values))?;
         self.obs.clone_from(&step.obs);
         if step.terminated || step.truncated {
-            return step;
+            return Ok(step);
         }
-        match self.advance() {
-            Handover::Skill(more) => {
-                let (distance_m, success) = outcome(&self.pipes.env().info());
-                EnvStep {
-                    obs: self.obs.clone(),
-                    reward: step.reward + more,
-                    distance_m,
-                    success,
-                    ..step
-                }
-            }
-            Handover::Ended(end) => EnvStep {
+        Ok(match self.advance() {
+            Handover::Skill(more) => Step {
+                obs: self.obs.clone(),
+                reward: step.reward + more,
+                info: self.pipes.env().info(),
+                ..step
+            },
+            Handover::Ended(end) => Step {
                 reward: step.reward + end.reward,
                 ..end
             },
-        }
+        })
     }
+}
 
-    fn expert_action(&mut self) -> Result<Vec<f32>, String> {
+impl TrainEnv for HostedSkillEnv {
+    fn expert_action(&mut self) -> Fallible<Vec<f32>> {
         Ok(self.label.clone())
     }
 }
@@ -153,37 +158,36 @@ impl TrainEnv for HostedSkillEnv {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::registry;
+    use pirate_policies::registry;
 
     #[test]
     fn the_trained_skill_meets_the_states_of_the_whole_task() {
         let scenarios = vec!["static-3-junction".to_string()];
-        let host = registry::agent("scripted").unwrap();
+        let host = registry::Registry::bundled().agent("scripted").unwrap();
         let mut env =
             HostedSkillEnv::new(&scenarios, &EnvConfig::default(), host, Skill::EnterTurn).unwrap();
         env.reset(1000);
         let mut steps = 0;
-        let mut last = EnvStep {
+        let mut last = Step {
             obs: Vec::new(),
             reward: 0.0,
             terminated: false,
             truncated: false,
-            distance_m: 0.0,
-            success: false,
+            info: Info::default(),
         };
         while steps < 3000 && !(last.terminated || last.truncated) {
             let label = env.expert_action().unwrap();
-            last = env.step(&label);
+            last = env.step(&label).unwrap();
             steps += 1;
         }
         // Enter Turn acts at the bends only, so the host ran the straights in between; with
         // the expert's own labels executed the task is the scripted agent's, which succeeds.
         assert!(
-            last.success,
+            last.info.succeeded(),
             "ended at {} m after {steps} steps",
-            last.distance_m
+            last.info.progress_m
         );
-        assert!(last.distance_m > 2.0);
+        assert!(last.info.progress_m > 2.0);
         assert!(steps < 2000, "{steps} Enter Turn steps");
     }
 }

@@ -12,16 +12,9 @@ use rand_distr::{Distribution, StandardNormal};
 use super::adam::Adam;
 use super::config::{NetConfig, PpoConfig};
 use super::env::ActionSpace;
+use super::error::{Fallible, LearnError};
 use super::net::ActorCritic;
 use super::normalizer::Normalizer;
-
-/// Errors as text naming what failed.
-pub type Fallible<T> = Result<T, String>;
-
-/// A candle error as text.
-pub fn ce(e: candle_core::Error) -> String {
-    format!("candle: {e}")
-}
 
 /// A batch of transitions ready to learn from, row by row.
 #[derive(Clone, Debug, Default)]
@@ -128,9 +121,8 @@ impl Learner {
         ppo: &PpoConfig,
         seed: u64,
     ) -> Fallible<Self> {
-        let net =
-            ActorCritic::new(obs_len, depth, space, net, ppo.init_log_std, seed).map_err(ce)?;
-        let opt = Adam::new(net.params.vars(), ppo.lr).map_err(ce)?;
+        let net = ActorCritic::new(obs_len, depth, space, net, ppo.init_log_std, seed)?;
+        let opt = Adam::new(net.params.vars(), ppo.lr)?;
         Ok(Self {
             norm: Normalizer::new(obs_len, ppo.obs_clip),
             net,
@@ -150,22 +142,22 @@ impl Learner {
 
     fn tensor(data: Vec<f32>, rows: usize) -> Fallible<Tensor> {
         let cols = data.len() / rows.max(1);
-        Tensor::from_vec(data, (rows, cols), &Device::Cpu).map_err(ce)
+        Ok(Tensor::from_vec(data, (rows, cols), &Device::Cpu)?)
     }
 
     /// Values of raw observations.
     pub fn values(&self, rows: &[Vec<f32>]) -> Fallible<Vec<f32>> {
         let x = Self::tensor(self.normalised(rows), rows.len())?;
-        let (_, v) = self.net.forward(&x).map_err(ce)?;
-        v.to_vec1().map_err(ce)
+        let (_, v) = self.net.forward(&x)?;
+        Ok(v.to_vec1()?)
     }
 
     /// The deterministic action for each raw observation: the Gaussian mean, or the most
     /// likely choice of a categorical head.
     pub fn greedy(&self, rows: &[Vec<f32>]) -> Fallible<Vec<Vec<f32>>> {
         let x = Self::tensor(self.normalised(rows), rows.len())?;
-        let (head, _) = self.net.forward(&x).map_err(ce)?;
-        let head: Vec<Vec<f32>> = head.to_vec2().map_err(ce)?;
+        let (head, _) = self.net.forward(&x)?;
+        let head: Vec<Vec<f32>> = head.to_vec2()?;
         Ok(match self.net.space {
             ActionSpace::Continuous { .. } => head,
             ActionSpace::Discrete(_) => head
@@ -187,16 +179,16 @@ impl Learner {
         let n = rows.len();
         let obs = self.normalised(rows);
         let x = Self::tensor(obs.clone(), n)?;
-        let (head, v) = self.net.forward(&x).map_err(ce)?;
-        let head_rows: Vec<Vec<f32>> = head.to_vec2().map_err(ce)?;
+        let (head, v) = self.net.forward(&x)?;
+        let head_rows: Vec<Vec<f32>> = head.to_vec2()?;
         let actions = self.sample(rng, &head_rows)?;
         let a = Self::tensor(actions.concat(), n)?;
-        let (lp, _) = self.net.log_prob_entropy(&head, &a).map_err(ce)?;
+        let (lp, _) = self.net.log_prob_entropy(&head, &a)?;
         Ok(Acted {
             obs,
             actions,
-            logp: lp.to_vec1().map_err(ce)?,
-            values: v.to_vec1().map_err(ce)?,
+            logp: lp.to_vec1()?,
+            values: v.to_vec1()?,
         })
     }
 
@@ -208,8 +200,7 @@ impl Learner {
                     .log_std
                     .as_ref()
                     .expect("a continuous net has a log std")
-                    .to_vec1()
-                    .map_err(ce)?;
+                    .to_vec1()?;
                 Ok(head
                     .iter()
                     .map(|mean| {
@@ -269,21 +260,22 @@ impl Learner {
                 };
                 let x = Self::tensor(pick(&batch.obs, ow), m)?;
                 let a = Self::tensor(pick(&batch.actions, aw), m)?;
-                let old_lp = Tensor::from_vec(pick(&batch.logp, 1), m, &Device::Cpu).map_err(ce)?;
+                let old_lp = Tensor::from_vec(pick(&batch.logp, 1), m, &Device::Cpu)?;
                 let mut adv = pick(&batch.adv, 1);
                 let mean = adv.iter().sum::<f32>() / m as f32;
                 let sd = (adv.iter().map(|v| (v - mean).powi(2)).sum::<f32>() / m as f32).sqrt();
                 adv.iter_mut().for_each(|v| *v = (*v - mean) / (sd + 1e-8));
-                let adv = Tensor::from_vec(adv, m, &Device::Cpu).map_err(ce)?;
-                let ret = Tensor::from_vec(pick(&batch.ret, 1), m, &Device::Cpu).map_err(ce)?;
-                let (loss, parts) = self.loss(&x, &a, &old_lp, &adv, &ret).map_err(ce)?;
+                let adv = Tensor::from_vec(adv, m, &Device::Cpu)?;
+                let ret = Tensor::from_vec(pick(&batch.ret, 1), m, &Device::Cpu)?;
+                let (loss, parts) = self.loss(&x, &a, &old_lp, &adv, &ret)?;
                 if !parts.iter().all(|v| v.is_finite()) {
-                    return Err(format!(
-                        "training diverged at update {at_update}: the loss is not finite ({parts:?})"
-                    ));
+                    return Err(LearnError::Diverged {
+                        update: at_update,
+                        losses: parts,
+                    });
                 }
-                let grads = loss.backward().map_err(ce)?;
-                self.opt.step(&grads, p.max_grad_norm).map_err(ce)?;
+                let grads = loss.backward()?;
+                self.opt.step(&grads, p.max_grad_norm)?;
                 for (s, v) in sums.iter_mut().zip(parts) {
                     *s += v;
                 }

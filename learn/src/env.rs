@@ -1,70 +1,27 @@
-//! What PPO trains on: a small Gymnasium-like trait, and its two pipe implementations — the
-//! robot under a flat policy or one skill ([`PipeEnv`]), and a master's decision process over
-//! frozen skills ([`MasterEnv`]).
+//! What PPO trains on: [`TrainEnv`], the one environment API ([`Environment`]) stepped with
+//! sampled values, and its pipe wrappers — the robot under a flat policy or one skill
+//! ([`PipeEnv`]), a master's decision process over frozen skills ([`MasterEnv`]) and HRL
+//! SIMUL's skill-and-actions env ([`SimulEnv`]). Each holds `sim::Env`s and steps them with
+//! an [`Actuation`]; none is a second environment type.
 
-use pirate_sim::env::{Action, EndReason, Env, EnvConfig, Info};
-use pirate_sim::robot::DEFAULT_MODES;
+use pirate_sim::env::{Action, Actuation, Env, EnvConfig, Environment, Info, ResetNeeded, Step};
 use pirate_sim::scenario::{self, Scenario};
 
-use crate::executor::{Master, SkillSet, OPTION_STEPS};
-use crate::policy::{Context, Policy};
-use crate::skill::Skill;
+use pirate_policies::executor::{Master, SkillSet, OPTION_STEPS};
+use pirate_policies::policy::{Context, Policy};
+use pirate_policies::skill::Skill;
 
-/// The action space of a trained policy.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ActionSpace {
-    /// Real actions; `mask[i]` is false for components the env ignores (left out of the
-    /// log-probability and the entropy).
-    Continuous {
-        /// Which components act.
-        mask: Vec<bool>,
-    },
-    /// One of `n` choices, passed to `step` as a single value `k as f32`.
-    Discrete(usize),
-}
+use super::error::{Fallible, LearnError};
 
-impl ActionSpace {
-    /// Width of the policy head: action dimensions or choices.
-    pub fn width(&self) -> usize {
-        match self {
-            Self::Continuous { mask } => mask.len(),
-            Self::Discrete(n) => *n,
-        }
-    }
-}
+pub use pirate_sim::env::ActionSpace;
 
-/// The result of one step of a [`TrainEnv`].
-#[derive(Clone, Debug)]
-pub struct EnvStep {
-    /// Observation after the step.
-    pub obs: Vec<f32>,
-    /// Reward of the step.
-    pub reward: f32,
-    /// The episode ended for good (goal or failure): no bootstrapping.
-    pub terminated: bool,
-    /// The episode was cut by a step limit: the value of `obs` is bootstrapped.
-    pub truncated: bool,
-    /// Distance along the pipe from its entry (m), for the learning curves.
-    pub distance_m: f32,
-    /// Whether the goal was reached.
-    pub success: bool,
-}
-
-/// An environment PPO can train on.
-pub trait TrainEnv: Send {
-    /// Observation length.
-    fn obs_len(&self) -> usize;
-    /// The action space.
-    fn action_space(&self) -> ActionSpace;
-    /// Starts an episode from `seed`; returns the first observation.
-    fn reset(&mut self, seed: u64) -> Vec<f32>;
-    /// Applies one action (already sampled; continuous values may leave [−1, 1]).
-    fn step(&mut self, action: &[f32]) -> EnvStep;
-
+/// An environment PPO can train on: an [`Environment`] over sampled values (continuous values
+/// may leave [−1, 1]; a discrete choice is one value `k as f32`), with an optional expert.
+pub trait TrainEnv: Environment<Action = [f32]> {
     /// The expert's action for the current state, for behaviour cloning; call it once per
     /// step, before `step` (an expert may keep state). Fails if the env has no expert.
-    fn expert_action(&mut self) -> Result<Vec<f32>, String> {
-        Err("this environment has no expert".into())
+    fn expert_action(&mut self) -> Fallible<Vec<f32>> {
+        Err(LearnError::NoExpert)
     }
 }
 
@@ -81,16 +38,19 @@ impl Pipes {
     }
 
     /// One env per scenario under `config`; fails naming a scenario that cannot be built.
-    pub(super) fn new(scenarios: &[String], config: &EnvConfig) -> Result<Self, String> {
+    pub(super) fn new(scenarios: &[String], config: &EnvConfig) -> Fallible<Self> {
         let envs = scenarios
             .iter()
             .map(|name| {
-                let s: Scenario = scenario::find(name).map_err(|e| e.to_string())?;
-                Env::new(s, config.clone()).map_err(|e| format!("scenario `{name}`: {e}"))
+                let s: Scenario = scenario::find(name)?;
+                Env::new(s, config.clone()).map_err(|message| LearnError::Env {
+                    scenario: name.clone(),
+                    message: message.to_string(),
+                })
             })
-            .collect::<Result<Vec<_>, _>>()?;
+            .collect::<Fallible<Vec<_>>>()?;
         if envs.is_empty() {
-            return Err("no scenarios to train on".into());
+            return Err(LearnError::NoEnvironments);
         }
         Ok(Self { envs, current: 0 })
     }
@@ -101,39 +61,21 @@ impl Pipes {
     }
 
     /// Starts an episode on the env `seed` picks; returns its first observation.
-    pub(super) fn reset(&mut self, seed: u64) -> Vec<f32> {
+    pub(super) fn reset(&mut self, seed: u64) -> (Vec<f32>, Info) {
         self.current = (seed % self.envs.len() as u64) as usize;
-        self.envs[self.current].reset(seed).0
+        self.envs[self.current].reset(seed)
     }
-}
-
-/// Distance from the entry and whether the goal was reached.
-pub(super) fn outcome(info: &Info) -> (f32, bool) {
-    (info.progress_m, info.end == Some(EndReason::Success))
 }
 
 /// One control step of `env` under `skill`'s mask and modes (Table II), or the flat Table I
 /// modes without a skill.
-pub(super) fn step_as(env: &mut Env, skill: Option<Skill>, action: &Action) -> EnvStep {
-    let step = match skill {
-        Some(skill) => {
-            env.set_control_modes(&skill.modes());
-            env.step(&skill.apply_mask(action))
-        }
-        None => {
-            env.set_control_modes(&DEFAULT_MODES);
-            env.step(action)
-        }
-    };
-    let (distance_m, success) = outcome(&step.info);
-    EnvStep {
-        obs: step.obs,
-        reward: step.reward,
-        terminated: step.terminated,
-        truncated: step.truncated,
-        distance_m,
-        success,
-    }
+pub(super) fn step_as(
+    env: &mut Env,
+    skill: Option<Skill>,
+    action: &Action,
+) -> Result<Step, ResetNeeded> {
+    let actuation = skill.map_or_else(|| Actuation::flat(*action), |s| s.command(action));
+    env.step(&actuation)
 }
 
 /// The skill a discrete action names (its first value, an index into [`Skill::ALL`]).
@@ -161,10 +103,8 @@ fn judged<'a, E: ?Sized>(
     expert: &'a mut Option<Box<E>>,
     obs: &'a [f32],
     pipes: &'a Pipes,
-) -> Result<(&'a mut E, Context<'a>), String> {
-    let expert = expert
-        .as_deref_mut()
-        .ok_or("this environment has no expert")?;
+) -> Fallible<(&'a mut E, Context<'a>)> {
+    let expert = expert.as_deref_mut().ok_or(LearnError::NoExpert)?;
     Ok((
         expert,
         Context {
@@ -185,11 +125,7 @@ pub struct PipeEnv {
 
 impl PipeEnv {
     /// Environments over `scenarios` under `config`; `skill` restricts the actions to a skill's.
-    pub fn new(
-        scenarios: &[String],
-        config: &EnvConfig,
-        skill: Option<Skill>,
-    ) -> Result<Self, String> {
+    pub fn new(scenarios: &[String], config: &EnvConfig, skill: Option<Skill>) -> Fallible<Self> {
         Ok(Self {
             pipes: Pipes::new(scenarios, config)?,
             skill,
@@ -205,8 +141,10 @@ impl PipeEnv {
     }
 }
 
-impl TrainEnv for PipeEnv {
-    fn obs_len(&self) -> usize {
+impl Environment for PipeEnv {
+    type Action = [f32];
+
+    fn observation_len(&self) -> usize {
         self.pipes.env().observation_len()
     }
 
@@ -216,8 +154,9 @@ impl TrainEnv for PipeEnv {
         }
     }
 
-    fn reset(&mut self, seed: u64) -> Vec<f32> {
-        self.obs = self.pipes.reset(seed);
+    fn reset(&mut self, seed: u64) -> (Vec<f32>, Info) {
+        let (obs, info) = self.pipes.reset(seed);
+        self.obs = obs;
         if let Some(expert) = &mut self.expert {
             expert.reset(seed);
             expert.activate(&Context {
@@ -225,22 +164,24 @@ impl TrainEnv for PipeEnv {
                 env: self.pipes.env(),
             });
         }
-        self.obs.clone()
+        (self.obs.clone(), info)
     }
 
-    fn step(&mut self, values: &[f32]) -> EnvStep {
+    fn step(&mut self, values: &[f32]) -> Result<Step, ResetNeeded> {
         let env = self.pipes.env_mut();
-        let step = step_as(env, self.skill, &to_action(values));
+        let step = step_as(env, self.skill, &to_action(values))?;
         if self.expert.is_some() {
             self.obs.clone_from(&step.obs);
         }
-        step
+        Ok(step)
     }
+}
 
-    fn expert_action(&mut self) -> Result<Vec<f32>, String> {
+impl TrainEnv for PipeEnv {
+    fn expert_action(&mut self) -> Fallible<Vec<f32>> {
         let (expert, ctx) = judged(&mut self.expert, &self.obs, &self.pipes)?;
-        let command = expert.act(&ctx).map_err(|e| format!("expert: {e}"))?;
-        Ok(command.action.to_vec())
+        let command = expert.act(&ctx).map_err(LearnError::Expert)?;
+        Ok(command.action().to_vec())
     }
 }
 
@@ -256,7 +197,7 @@ pub struct MasterEnv {
 
 impl MasterEnv {
     /// Environments over `scenarios` under `config`, with frozen `skills` in [`Skill::ALL`] order.
-    pub fn new(scenarios: &[String], config: &EnvConfig, skills: SkillSet) -> Result<Self, String> {
+    pub fn new(scenarios: &[String], config: &EnvConfig, skills: SkillSet) -> Fallible<Self> {
         Ok(Self {
             pipes: Pipes::new(scenarios, config)?,
             skills,
@@ -272,8 +213,10 @@ impl MasterEnv {
     }
 }
 
-impl TrainEnv for MasterEnv {
-    fn obs_len(&self) -> usize {
+impl Environment for MasterEnv {
+    type Action = [f32];
+
+    fn observation_len(&self) -> usize {
         self.pipes.env().observation_len()
     }
 
@@ -281,24 +224,19 @@ impl TrainEnv for MasterEnv {
         ActionSpace::Discrete(Skill::ALL.len())
     }
 
-    fn reset(&mut self, seed: u64) -> Vec<f32> {
-        self.obs = self.pipes.reset(seed);
+    fn reset(&mut self, seed: u64) -> (Vec<f32>, Info) {
+        let (obs, info) = self.pipes.reset(seed);
+        self.obs = obs;
         for (k, s) in self.skills.iter_mut().enumerate() {
             s.reset(seed.wrapping_add(k as u64 + 1));
         }
         if let Some(expert) = &mut self.expert {
             expert.reset(seed);
         }
-        self.obs.clone()
+        (self.obs.clone(), info)
     }
 
-    fn expert_action(&mut self) -> Result<Vec<f32>, String> {
-        let (expert, ctx) = judged(&mut self.expert, &self.obs, &self.pipes)?;
-        let skill = expert.choose(&ctx).map_err(|e| format!("expert: {e}"))?;
-        Ok(vec![skill.index() as f32])
-    }
-
-    fn step(&mut self, values: &[f32]) -> EnvStep {
+    fn step(&mut self, values: &[f32]) -> Result<Step, ResetNeeded> {
         let skill = chosen_skill(values);
         let env = self.pipes.env_mut();
         let policy = &mut self.skills[skill.index()];
@@ -316,8 +254,8 @@ impl TrainEnv for MasterEnv {
             if n > 0 && policy.done(&ctx) {
                 break;
             }
-            let action = policy.act(&ctx).map_or([0.0; 12], |cmd| cmd.action);
-            let step = step_as(env, Some(skill), &action);
+            let action = policy.act(&ctx).map_or([0.0; 12], |cmd| *cmd.action());
+            let step = step_as(env, Some(skill), &action)?;
             reward += step.reward;
             self.obs = step.obs;
             (terminated, truncated) = (step.terminated, step.truncated);
@@ -325,15 +263,21 @@ impl TrainEnv for MasterEnv {
                 break;
             }
         }
-        let (distance_m, success) = outcome(&env.info());
-        EnvStep {
+        Ok(Step {
             obs: self.obs.clone(),
             reward,
             terminated,
             truncated,
-            distance_m,
-            success,
-        }
+            info: env.info(),
+        })
+    }
+}
+
+impl TrainEnv for MasterEnv {
+    fn expert_action(&mut self) -> Fallible<Vec<f32>> {
+        let (expert, ctx) = judged(&mut self.expert, &self.obs, &self.pipes)?;
+        let skill = expert.choose(&ctx).map_err(LearnError::Expert)?;
+        Ok(vec![skill.index() as f32])
     }
 }
 
@@ -345,15 +289,17 @@ pub struct SimulEnv {
 
 impl SimulEnv {
     /// Environments over `scenarios` under `config`.
-    pub fn new(scenarios: &[String], config: &EnvConfig) -> Result<Self, String> {
+    pub fn new(scenarios: &[String], config: &EnvConfig) -> Fallible<Self> {
         Ok(Self {
             pipes: Pipes::new(scenarios, config)?,
         })
     }
 }
 
-impl TrainEnv for SimulEnv {
-    fn obs_len(&self) -> usize {
+impl Environment for SimulEnv {
+    type Action = [f32];
+
+    fn observation_len(&self) -> usize {
         self.pipes.env().observation_len()
     }
 
@@ -363,11 +309,11 @@ impl TrainEnv for SimulEnv {
         }
     }
 
-    fn reset(&mut self, seed: u64) -> Vec<f32> {
+    fn reset(&mut self, seed: u64) -> (Vec<f32>, Info) {
         self.pipes.reset(seed)
     }
 
-    fn step(&mut self, values: &[f32]) -> EnvStep {
+    fn step(&mut self, values: &[f32]) -> Result<Step, ResetNeeded> {
         let skill = chosen_skill(values);
         let env = self.pipes.env_mut();
         step_as(
@@ -377,3 +323,5 @@ impl TrainEnv for SimulEnv {
         )
     }
 }
+
+impl TrainEnv for SimulEnv {}

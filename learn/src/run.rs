@@ -3,7 +3,6 @@
 //! `total_steps`, appends the learning curve (`curve.csv`), checkpoints, and exports the ONNX
 //! model with its card.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -11,25 +10,21 @@ use pirate_sim::env::{EnvConfig, RewardWeights, StateSet};
 
 use super::checkpoint;
 use super::config::{Regime, TrainConfig, WarmStartConfig};
+use super::curve::{self, CurveRow, CurveWriter, CURVE_FILE};
 use super::env::{MasterEnv, PipeEnv, TrainEnv};
+use super::error::{create_dir, write_file, write_pretty_json, Fallible, LearnError};
 use super::export;
 use super::hosted::HostedSkillEnv;
 use super::imitation;
 use super::learner::Learner;
 use super::ppo::{Trainer, UpdateStats};
 use super::simul::{self, SimulTrainer};
-use crate::executor::SkillSet;
-use crate::onnx::card::{DepthSize, ModelCard, Role, Training, SCRIPTED};
-use crate::registry;
-use crate::scripted::ScriptedMaster;
-use crate::skill::Skill;
+use pirate_policies::executor::SkillSet;
+use pirate_policies::onnx::card::{DepthSize, ModelCard, Role, Training, SCRIPTED};
+use pirate_policies::registry;
+use pirate_policies::scripted::ScriptedMaster;
+use pirate_policies::skill::Skill;
 use std::collections::BTreeMap;
-
-/// Header of `curve.csv`.
-pub const CURVE_HEADER: &str = "update,steps,wall_s,episodes,mean_reward,mean_distance_m,success_rate,policy_loss,value_loss,entropy,approx_kl,clip_frac,steps_per_s";
-
-/// File of the learning curve in a run directory.
-pub const CURVE_FILE: &str = "curve.csv";
 
 /// The environment configuration a run's `[env]` section describes.
 pub fn env_config(config: &TrainConfig) -> EnvConfig {
@@ -60,13 +55,13 @@ pub fn depth_size(config: &TrainConfig) -> Option<DepthSize> {
 
 /// The frozen skills a master trains over: the scripted ones, or the skill agents
 /// `PREFIX-clamp-drive`, `PREFIX-enter-turn`, `PREFIX-exit-turn` of the registry.
-pub fn frozen_skills(from: &str) -> Result<SkillSet, String> {
+pub fn frozen_skills(from: &str) -> Fallible<SkillSet> {
     if from == SCRIPTED {
-        return registry::skills("scripted").map_err(|e| e.to_string());
+        return Ok(registry::Registry::bundled().skills(SCRIPTED)?);
     }
-    let one = |s: Skill| -> Result<Box<dyn crate::Policy>, String> {
+    let one = |s: Skill| -> Fallible<Box<dyn pirate_policies::Policy>> {
         let name = format!("{from}-{}", s.name());
-        let set = registry::skills(&name).map_err(|e| e.to_string())?;
+        let set = registry::Registry::bundled().skills(&name)?;
         Ok(set.into_iter().nth(s.index()).expect("three skills"))
     };
     let [a, b, c] = Skill::ALL;
@@ -75,15 +70,17 @@ pub fn frozen_skills(from: &str) -> Result<SkillSet, String> {
 
 /// The environments of a run, one per `num_envs`; with a warm start, each has the scripted
 /// expert of its regime (the skill, or the rule-based master).
-pub fn build_envs(config: &TrainConfig) -> Result<Vec<Box<dyn TrainEnv>>, String> {
+pub fn build_envs(config: &TrainConfig) -> Fallible<Vec<Box<dyn TrainEnv>>> {
     let env = env_config(config);
     let expert = config.warm_start.is_some();
     (0..config.num_envs)
-        .map(|_| -> Result<Box<dyn TrainEnv>, String> {
+        .map(|_| -> Fallible<Box<dyn TrainEnv>> {
             Ok(match config.regime {
                 Regime::Srl => Box::new(PipeEnv::new(&config.env.scenarios, &env, None)?),
                 Regime::Skill => {
-                    let skill = config.skill.ok_or("regime `skill` needs `skill`")?;
+                    let skill = config
+                        .skill
+                        .ok_or_else(|| LearnError::config("regime `skill` needs `skill`"))?;
                     let scenarios = &config.env.scenarios;
                     if let Some(host) = &config.env.within {
                         let host =
@@ -97,7 +94,9 @@ pub fn build_envs(config: &TrainConfig) -> Result<Vec<Box<dyn TrainEnv>>, String
                         Box::new(pipe)
                     }
                 }
-                Regime::HrlSimul => return Err("HRL SIMUL builds its own environments".into()),
+                Regime::HrlSimul => {
+                    return Err(LearnError::config("HRL SIMUL builds its own environments"))
+                }
                 Regime::Master => {
                     let from = config.skills_from.as_deref().unwrap_or("scripted");
                     let master = MasterEnv::new(&config.env.scenarios, &env, frozen_skills(from)?)?;
@@ -119,26 +118,26 @@ fn host_agent(
     name: &str,
     skills_from: Option<&str>,
     skill: Skill,
-) -> Result<Box<dyn crate::Policy>, String> {
+) -> Fallible<Box<dyn pirate_policies::Policy>> {
     let Some(from) = skills_from else {
-        return registry::agent(name).map_err(|e| e.to_string());
+        return Ok(registry::Registry::bundled().agent(name)?);
     };
     if name != SCRIPTED {
-        return Err(format!(
+        return Err(LearnError::config(format!(
             "a host with other skills must be `{SCRIPTED}`, not `{name}`"
-        ));
+        )));
     }
     let mut skills = frozen_skills(from)?;
     skills[skill.index()] = scripted_skill(skill)?;
-    Ok(Box::new(crate::Hierarchical::new(
+    Ok(Box::new(pirate_policies::Hierarchical::new(
         Box::new(ScriptedMaster::default()),
         skills,
     )))
 }
 
 /// The scripted expert of one skill.
-fn scripted_skill(skill: Skill) -> Result<Box<dyn crate::Policy>, String> {
-    let set = registry::skills(SCRIPTED).map_err(|e| e.to_string())?;
+fn scripted_skill(skill: Skill) -> Fallible<Box<dyn pirate_policies::Policy>> {
+    let set = registry::Registry::bundled().skills(SCRIPTED)?;
     Ok(set.into_iter().nth(skill.index()).expect("three skills"))
 }
 
@@ -149,7 +148,7 @@ pub const WARM_START_FILE: &str = "warm_start.json";
 /// HRL SIMUL's [`SimulTrainer`].
 pub trait Run {
     /// One update.
-    fn update(&mut self) -> Result<UpdateStats, String>;
+    fn update(&mut self) -> Fallible<UpdateStats>;
     /// Whether `total_steps` is reached.
     fn finished(&self) -> bool;
     /// Steps so far.
@@ -157,9 +156,9 @@ pub trait Run {
     /// Updates so far.
     fn updates(&self) -> u64;
     /// Saves a checkpoint into `dir`.
-    fn save(&self, wall_s: f64, dir: &Path) -> Result<(), String>;
+    fn save(&self, wall_s: f64, dir: &Path) -> Fallible<()>;
     /// Writes the models and cards into `dir`; returns the card of the agent to run.
-    fn export(&self, dir: &Path, made: &Made) -> Result<PathBuf, String>;
+    fn export(&self, dir: &Path, made: &Made) -> Fallible<PathBuf>;
 }
 
 /// How the exported models were made, for their cards.
@@ -173,7 +172,7 @@ pub struct Made<'a> {
 }
 
 impl Run for Trainer {
-    fn update(&mut self) -> Result<UpdateStats, String> {
+    fn update(&mut self) -> Fallible<UpdateStats> {
         Trainer::update(self)
     }
     fn finished(&self) -> bool {
@@ -185,10 +184,10 @@ impl Run for Trainer {
     fn updates(&self) -> u64 {
         self.progress.updates
     }
-    fn save(&self, wall_s: f64, dir: &Path) -> Result<(), String> {
+    fn save(&self, wall_s: f64, dir: &Path) -> Fallible<()> {
         checkpoint::save(self, wall_s, dir)
     }
-    fn export(&self, dir: &Path, made: &Made) -> Result<PathBuf, String> {
+    fn export(&self, dir: &Path, made: &Made) -> Fallible<PathBuf> {
         let c = &self.config;
         let (role, skills) = match c.regime {
             Regime::Srl => (Role::Flat, None),
@@ -220,7 +219,7 @@ impl Run for Trainer {
 }
 
 impl Run for SimulTrainer {
-    fn update(&mut self) -> Result<UpdateStats, String> {
+    fn update(&mut self) -> Fallible<UpdateStats> {
         SimulTrainer::update(self)
     }
     fn finished(&self) -> bool {
@@ -232,10 +231,10 @@ impl Run for SimulTrainer {
     fn updates(&self) -> u64 {
         self.progress.updates
     }
-    fn save(&self, wall_s: f64, dir: &Path) -> Result<(), String> {
+    fn save(&self, wall_s: f64, dir: &Path) -> Fallible<()> {
         simul::save(self, wall_s, dir)
     }
-    fn export(&self, dir: &Path, made: &Made) -> Result<PathBuf, String> {
+    fn export(&self, dir: &Path, made: &Made) -> Fallible<PathBuf> {
         let c = &self.config;
         let notes = format!(
             "HRL SIMUL: master and skills trained together, {} batches on {} envs",
@@ -272,7 +271,7 @@ impl Run for SimulTrainer {
 
 /// A run for `config`, resumed from `run_dir` if it holds a checkpoint; also returns the
 /// wall time trained so far.
-pub fn trainer(config: &TrainConfig, run_dir: &Path) -> Result<(Box<dyn Run>, f64), String> {
+pub fn trainer(config: &TrainConfig, run_dir: &Path) -> Fallible<(Box<dyn Run>, f64)> {
     let depth = depth_size(config).map(|d| (d.width, d.height));
     let resume = checkpoint::exists(run_dir);
     if config.regime == Regime::HrlSimul {
@@ -306,7 +305,7 @@ fn warm_started(
     run_dir: &Path,
     mut envs: Vec<Box<dyn TrainEnv>>,
     depth: Option<(usize, usize)>,
-) -> Result<(Trainer, f64), String> {
+) -> Fallible<(Trainer, f64)> {
     let started = Instant::now();
     let mut learner = Trainer::learner_for(config, &envs, depth)?;
     let reports = imitation::warm_start(
@@ -316,61 +315,10 @@ fn warm_started(
         config.seed,
         config.env.seed_offset,
     )?;
-    std::fs::create_dir_all(run_dir)
-        .map_err(|e| format!("cannot create {}: {e}", run_dir.display()))?;
-    let path = run_dir.join(WARM_START_FILE);
-    let text = serde_json::to_string_pretty(&reports).map_err(|e| e.to_string())?;
-    std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    create_dir(run_dir)?;
+    write_pretty_json(&run_dir.join(WARM_START_FILE), &reports)?;
     let t = Trainer::with_learner(config.clone(), learner, envs);
     Ok((t, started.elapsed().as_secs_f64()))
-}
-
-fn csv_value(v: f32) -> String {
-    if v.is_finite() {
-        format!("{v}")
-    } else {
-        String::new()
-    }
-}
-
-/// One `curve.csv` row.
-pub fn curve_row(s: &UpdateStats, wall_s: f64) -> String {
-    format!(
-        "{},{},{:.1},{},{},{},{},{},{},{},{},{},{}",
-        s.update,
-        s.steps,
-        wall_s,
-        s.episodes,
-        csv_value(s.mean_reward),
-        csv_value(s.mean_distance_m),
-        csv_value(s.success_rate),
-        csv_value(s.policy_loss),
-        csv_value(s.value_loss),
-        csv_value(s.entropy),
-        csv_value(s.approx_kl),
-        csv_value(s.clip_frac),
-        csv_value(s.steps_per_s),
-    )
-}
-
-/// Keeps the header and the rows of updates up to `updates` (rows written after the last
-/// checkpoint are dropped on resume, since those updates are redone).
-fn trim_curve(path: &Path, updates: u64) -> Result<(), String> {
-    let text = std::fs::read_to_string(path).unwrap_or_default();
-    let mut out = String::from(CURVE_HEADER);
-    out.push('\n');
-    for line in text.lines().skip(1) {
-        let update: u64 = line
-            .split(',')
-            .next()
-            .and_then(|u| u.parse().ok())
-            .unwrap_or(u64::MAX);
-        if update <= updates {
-            out.push_str(line);
-            out.push('\n');
-        }
-    }
-    std::fs::write(path, out).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// What a finished run produced.
@@ -395,21 +343,17 @@ pub fn train(
     config_ref: &str,
     mut on_update: impl FnMut(&UpdateStats, f64),
     stop: impl Fn() -> bool,
-) -> Result<RunOutcome, String> {
-    std::fs::create_dir_all(run_dir)
-        .map_err(|e| format!("cannot create {}: {e}", run_dir.display()))?;
+) -> Fallible<RunOutcome> {
+    create_dir(run_dir)?;
     let (mut t, wall_before) = trainer(config, run_dir)?;
-    let curve = run_dir.join(CURVE_FILE);
-    trim_curve(&curve, t.updates())?;
+    let path = run_dir.join(CURVE_FILE);
+    curve::trim(&path, t.updates())?;
+    let mut curve = CurveWriter::append(&path)?;
     let started = Instant::now();
     let wall = || wall_before + started.elapsed().as_secs_f64();
     while !t.finished() && !stop() {
         let stats = t.update()?;
-        let mut f = std::fs::OpenOptions::new()
-            .append(true)
-            .open(&curve)
-            .map_err(|e| format!("cannot open {}: {e}", curve.display()))?;
-        writeln!(f, "{}", curve_row(&stats, wall())).map_err(|e| e.to_string())?;
+        curve.push(&CurveRow::new(&stats, wall()))?;
         on_update(&stats, wall());
         if t.updates().is_multiple_of(config.checkpoint_every) {
             t.save(wall(), run_dir)?;
@@ -474,26 +418,23 @@ fn card(
         },
         skills,
         notes: Some(format!(
-            "PPO in pirate-policies (candle): {notes}, {:.0} s wall time.",
+            "PPO in pirate-learn (candle): {notes}, {:.0} s wall time.",
             made.wall_s
         )),
     }
 }
 
 /// Writes `NAME.onnx` and `NAME.json` for `learner` into `dir`; returns the card's path.
-pub fn write_model(learner: &Learner, card: &ModelCard, dir: &Path) -> Result<PathBuf, String> {
+pub fn write_model(learner: &Learner, card: &ModelCard, dir: &Path) -> Fallible<PathBuf> {
     let card = ModelCard {
         obs_len: learner.net.obs_len,
         ..card.clone()
     };
     let model = export::to_onnx(&learner.net, &learner.norm)?;
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    create_dir(dir)?;
     let onnx = dir.join(format!("{}.onnx", card.name));
-    std::fs::write(&onnx, prost::Message::encode_to_vec(&model))
-        .map_err(|e| format!("cannot write {}: {e}", onnx.display()))?;
+    write_file(&onnx, prost::Message::encode_to_vec(&model))?;
     let card_path = dir.join(format!("{}.json", card.name));
-    let json = serde_json::to_string_pretty(&card).map_err(|e| e.to_string())?;
-    std::fs::write(&card_path, json + "\n")
-        .map_err(|e| format!("cannot write {}: {e}", card_path.display()))?;
+    write_pretty_json(&card_path, &card)?;
     Ok(card_path)
 }

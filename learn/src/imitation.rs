@@ -15,7 +15,8 @@ use serde::Serialize;
 use super::adam::Adam;
 use super::config::WarmStartConfig;
 use super::env::{ActionSpace, TrainEnv};
-use super::learner::{ce, Fallible, Learner};
+use super::error::{Fallible, LearnError};
+use super::learner::Learner;
 use super::vec_env::episode_seed;
 
 /// What one round of collection and fitting gave.
@@ -74,7 +75,7 @@ pub fn warm_start(
 ) -> Fallible<Vec<RoundReport>> {
     let per_round = w.steps / u64::from(w.rounds);
     let per_env = (per_round as usize).div_ceil(envs.len());
-    let mut opt = Adam::new(learner.net.params.vars(), w.lr).map_err(ce)?;
+    let mut opt = Adam::new(learner.net.params.vars(), w.lr)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x0b0c_1011);
     let offset = offset ^ 0xda66_e700;
     let mut drivers: Vec<Driver> = envs
@@ -129,7 +130,7 @@ struct Driver<'a> {
 
 impl<'a> Driver<'a> {
     fn new(env: &'a mut dyn TrainEnv, seed: u64, offset: u64, index: usize) -> Self {
-        let obs = env.reset(episode_seed(seed, offset, index, 0));
+        let obs = env.reset(episode_seed(seed, offset, index, 0)).0;
         Self {
             env,
             seed,
@@ -160,18 +161,18 @@ impl<'a> Driver<'a> {
                 None => perturb(&target, &space, noise, &mut self.rng),
             };
             demos.actions.extend(label(&target, &space)?);
-            let step = self.env.step(&act);
+            let step = self.env.step(&act)?;
             demos.obs.push(std::mem::replace(&mut self.obs, step.obs));
             rewards.push(step.reward);
             let end = step.terminated || step.truncated;
             ends.push(end);
             if end {
                 demos.episodes += 1;
-                demos.successes += usize::from(step.success);
-                demos.distance_sum += step.distance_m;
+                demos.successes += usize::from(step.info.succeeded());
+                demos.distance_sum += step.info.progress_m;
                 self.episode += 1;
                 let s = episode_seed(self.seed, self.offset, self.index, self.episode);
-                self.obs = self.env.reset(s);
+                self.obs = self.env.reset(s).0;
             }
         }
         demos.returns = discounted(&rewards, &ends, gamma);
@@ -194,10 +195,7 @@ fn collect(
             .collect();
         handles
             .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err("a demonstration thread panicked".into()))
-            })
+            .map(|h| h.join().unwrap_or(Err(LearnError::DemonstrationPanicked)))
             .collect()
     });
     let mut demos = Demos::default();
@@ -217,9 +215,10 @@ fn label(target: &[f32], space: &ActionSpace) -> Fallible<Vec<f32>> {
         ActionSpace::Discrete(n) if target.len() == 1 && (target[0] as usize) < *n => {
             Ok(target.to_vec())
         }
-        _ => Err(format!(
-            "the expert's action {target:?} does not fit the action space {space:?}"
-        )),
+        _ => Err(LearnError::ExpertAction {
+            action: target.to_vec(),
+            space: space.clone(),
+        }),
     }
 }
 
@@ -282,28 +281,25 @@ fn fit(
                     .collect()
             };
             let t = |v: Vec<f32>, cols: usize| Tensor::from_vec(v, (m, cols), &Device::Cpu);
-            let x = t(pick(&x_all, ow), ow).map_err(ce)?;
-            let a = t(pick(&data.actions, aw), aw).map_err(ce)?;
-            let ret = Tensor::from_vec(pick(&data.returns, 1), m, &Device::Cpu).map_err(ce)?;
-            let (head, v) = learner.net.forward(&x).map_err(ce)?;
-            let (lp, _) = learner.net.log_prob_entropy(&head, &a).map_err(ce)?;
-            let nll = lp.mean_all().and_then(|l| l.neg()).map_err(ce)?;
+            let x = t(pick(&x_all, ow), ow)?;
+            let a = t(pick(&data.actions, aw), aw)?;
+            let ret = Tensor::from_vec(pick(&data.returns, 1), m, &Device::Cpu)?;
+            let (head, v) = learner.net.forward(&x)?;
+            let (lp, _) = learner.net.log_prob_entropy(&head, &a)?;
+            let nll = lp.mean_all().and_then(|l| l.neg())?;
             let vl = (&v - &ret)
                 .and_then(|d| d.sqr())
-                .and_then(|d| d.mean_all())
-                .map_err(ce)?;
-            let loss = (&vl * f64::from(learner.ppo.value_coef))
-                .and_then(|v| &nll + v)
-                .map_err(ce)?;
-            let (n, l) = (
-                nll.to_scalar::<f32>().map_err(ce)?,
-                vl.to_scalar::<f32>().map_err(ce)?,
-            );
+                .and_then(|d| d.mean_all())?;
+            let loss = (&vl * f64::from(learner.ppo.value_coef)).and_then(|v| &nll + v)?;
+            let (n, l) = (nll.to_scalar::<f32>()?, vl.to_scalar::<f32>()?);
             if !(n.is_finite() && l.is_finite()) {
-                return Err(format!("behaviour cloning diverged: loss {n}, {l}"));
+                return Err(LearnError::CloningDiverged {
+                    nll: n,
+                    value_loss: l,
+                });
             }
-            let grads = loss.backward().map_err(ce)?;
-            opt.step(&grads, learner.ppo.max_grad_norm).map_err(ce)?;
+            let grads = loss.backward()?;
+            opt.step(&grads, learner.ppo.max_grad_norm)?;
             (nll_sum, vl_sum, count) = (nll_sum + n, vl_sum + l, count + 1.0);
         }
         last = (nll_sum / count, vl_sum / count);
@@ -314,8 +310,8 @@ fn fit(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learn::config::{NetConfig, PpoConfig};
-    use crate::learn::env::EnvStep;
+    use crate::config::{NetConfig, PpoConfig};
+    use pirate_sim::env::{Environment, Info, ResetNeeded, Step};
 
     /// A one-step-at-a-time task whose expert acts `-obs` on the first component and
     /// picks nothing else: the clone must learn the expert's mapping, which no reward shows.
@@ -325,8 +321,9 @@ mod tests {
         t: u32,
     }
 
-    impl TrainEnv for Mirror {
-        fn obs_len(&self) -> usize {
+    impl Environment for Mirror {
+        type Action = [f32];
+        fn observation_len(&self) -> usize {
             1
         }
         fn action_space(&self) -> ActionSpace {
@@ -334,25 +331,27 @@ mod tests {
                 mask: vec![true, false],
             }
         }
-        fn reset(&mut self, seed: u64) -> Vec<f32> {
+        fn reset(&mut self, seed: u64) -> (Vec<f32>, Info) {
             self.rng = ChaCha8Rng::seed_from_u64(seed);
             self.t = 0;
             self.x = self.rng.random_range(-1.0..1.0);
-            vec![self.x]
+            (vec![self.x], Info::default())
         }
-        fn step(&mut self, _action: &[f32]) -> EnvStep {
+        fn step(&mut self, _action: &[f32]) -> Result<Step, ResetNeeded> {
             self.t += 1;
             self.x = self.rng.random_range(-1.0..1.0);
-            EnvStep {
+            Ok(Step {
                 obs: vec![self.x],
                 reward: 0.0,
                 terminated: false,
                 truncated: self.t >= 20,
-                distance_m: 0.0,
-                success: false,
-            }
+                info: Info::default(),
+            })
         }
-        fn expert_action(&mut self) -> Result<Vec<f32>, String> {
+    }
+
+    impl TrainEnv for Mirror {
+        fn expert_action(&mut self) -> Fallible<Vec<f32>> {
             Ok(vec![-0.8 * self.x, 0.0])
         }
     }
@@ -421,9 +420,10 @@ mod tests {
             lr: 1e-3,
             minibatch: 8,
         };
-        let mut envs: Vec<Box<dyn TrainEnv>> = vec![Box::new(crate::learn::toy::Target::new())];
+        let mut envs: Vec<Box<dyn TrainEnv>> = vec![Box::new(crate::toy::Target::new())];
         let err = warm_start(&mut learner, &mut envs, &w, 1, 0).unwrap_err();
-        assert!(err.contains("no expert"), "{err}");
+        assert!(matches!(err, LearnError::NoExpert), "{err}");
+        assert!(err.to_string().contains("no expert"), "{err}");
     }
 
     #[test]

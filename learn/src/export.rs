@@ -7,18 +7,18 @@ use candle_nn::{Conv2d, Linear};
 use tract_onnx::pb::{GraphProto, ModelProto, NodeProto, TensorProto};
 
 use super::env::ActionSpace;
+use super::error::{Fallible, LearnError};
 use super::net::{ActorCritic, KERNEL, STRIDE};
 use super::normalizer::Normalizer;
-use crate::onnx::contract::OBS_INPUT;
-use crate::onnx::graph::{
+use pirate_policies::onnx::contract::OBS_INPUT;
+use pirate_policies::onnx::graph::{
     attr_int, attr_ints, batch_of, floats, ints, model, node, node_with, value,
 };
 use pirate_sim::env::KINEMATIC_LEN;
 
-fn values(t: &Tensor) -> Result<Vec<f32>, String> {
-    t.flatten_all()
-        .and_then(|t| t.to_vec1::<f32>())
-        .map_err(|e| format!("candle: {e}"))
+/// A tensor's values, flattened.
+fn values(t: &Tensor) -> Fallible<Vec<f32>> {
+    Ok(t.flatten_all()?.to_vec1::<f32>()?)
 }
 
 /// Graph under construction.
@@ -35,10 +35,12 @@ impl Builder {
     }
 
     /// `out = x · Wᵀ + b` for a candle [`Linear`] (weight `[out, in]`).
-    fn gemm(&mut self, x: &str, l: &Linear, out: &str) -> Result<String, String> {
+    fn gemm(&mut self, x: &str, l: &Linear, out: &str) -> Fallible<String> {
         let dims = l.weight().dims().to_vec();
         let w = self.init(&format!("{out}.weight"), &dims, values(l.weight())?);
-        let bias = l.bias().ok_or("a dense layer without bias")?;
+        let bias = l
+            .bias()
+            .ok_or(LearnError::Export("a dense layer without bias"))?;
         let b = self.init(&format!("{out}.bias"), &[dims[0]], values(bias)?);
         self.nodes.push(node_with(
             "Gemm",
@@ -49,10 +51,12 @@ impl Builder {
         Ok(out.to_string())
     }
 
-    fn conv(&mut self, x: &str, c: &Conv2d, out: &str) -> Result<String, String> {
+    fn conv(&mut self, x: &str, c: &Conv2d, out: &str) -> Fallible<String> {
         let dims = c.weight().dims().to_vec();
         let w = self.init(&format!("{out}.weight"), &dims, values(c.weight())?);
-        let bias = c.bias().ok_or("a convolution without bias")?;
+        let bias = c
+            .bias()
+            .ok_or(LearnError::Export("a convolution without bias"))?;
         let b = self.init(&format!("{out}.bias"), &[dims[0]], values(bias)?);
         let k = KERNEL as i64;
         let s = STRIDE as i64;
@@ -93,7 +97,7 @@ impl Builder {
 }
 
 /// The ONNX model of `net` with `norm` baked in; `producer` names the trainer in the file.
-pub fn to_onnx(net: &ActorCritic, norm: &Normalizer) -> Result<ModelProto, String> {
+pub fn to_onnx(net: &ActorCritic, norm: &Normalizer) -> Fallible<ModelProto> {
     let n = net.obs_len;
     let mut b = Builder::default();
     let mean = b.init("norm.mean", &[n], norm.mean_f32());
@@ -139,7 +143,7 @@ pub fn to_onnx(net: &ActorCritic, norm: &Normalizer) -> Result<ModelProto, Strin
     };
     let t = b.gemm(&features, &net.trunk, "trunk")?;
     let t = b.unary("Tanh", &t, "trunk.tanh");
-    let branch = |b: &mut Builder, layers: &[Linear], tag: &str| -> Result<String, String> {
+    let branch = |b: &mut Builder, layers: &[Linear], tag: &str| -> Fallible<String> {
         let mut x = t.clone();
         for (k, l) in layers.iter().enumerate() {
             let y = b.gemm(&x, l, &format!("{tag}{k}"))?;
@@ -157,15 +161,14 @@ pub fn to_onnx(net: &ActorCritic, norm: &Normalizer) -> Result<ModelProto, Strin
             let log_std = net
                 .log_std
                 .as_ref()
-                .ok_or("a continuous net without log std")?;
+                .ok_or(LearnError::Export("a continuous net without log std"))?;
             let last = net.pi_out.weight().dims()[1];
             let zero = Linear::new(
                 Tensor::zeros(
                     (width, last),
                     candle_core::DType::F32,
                     &candle_core::Device::Cpu,
-                )
-                .map_err(|e| e.to_string())?,
+                )?,
                 Some(log_std.clone()),
             );
             b.gemm(&a, &zero, "log_std")?;
@@ -196,12 +199,12 @@ pub fn to_onnx(net: &ActorCritic, norm: &Normalizer) -> Result<ModelProto, Strin
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learn::config::NetConfig;
-    use crate::onnx::card::{DepthSize, ModelCard, Role};
-    use crate::onnx::master::OnnxMaster;
-    use crate::onnx::policy::OnnxPolicy;
-    use crate::onnx::testing::{kinematic_card, observation, write_pair, TempDir};
-    use crate::policy::{Context, Policy};
+    use crate::config::NetConfig;
+    use pirate_policies::onnx::card::{DepthSize, ModelCard, Role};
+    use pirate_policies::onnx::master::OnnxMaster;
+    use pirate_policies::onnx::policy::OnnxPolicy;
+    use pirate_policies::onnx::testing::{kinematic_card, observation, write_pair, TempDir};
+    use pirate_policies::policy::{Context, Policy};
     use pirate_sim::env::layout::StateSet;
     use pirate_sim::env::{Env, EnvConfig};
     use pirate_sim::scenario;
@@ -266,9 +269,8 @@ mod tests {
                     obs: &obs,
                     env: &env,
                 })
-                .unwrap()
-                .action;
-            close(&got, &want);
+                .unwrap();
+            close(got.action(), &want);
         }
     }
 

@@ -8,7 +8,9 @@
 pub mod adam;
 pub mod checkpoint;
 pub mod config;
+pub mod curve;
 pub mod env;
+pub mod error;
 pub mod export;
 pub mod hosted;
 pub mod imitation;
@@ -24,4 +26,5 @@ pub(crate) mod toy;
 pub mod vec_env;
 
 pub use config::{Regime, TrainConfig};
+pub use error::{Fallible, LearnError};
 pub use ppo::{Trainer, UpdateStats};

@@ -3,10 +3,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::onnx::card::DepthSize;
-use crate::skill::Skill;
+use pirate_policies::onnx::card::DepthSize;
+use pirate_policies::skill::Skill;
 use pirate_sim::env::layout::StateSet;
 use pirate_sim::sensors::DepthCameraConfig;
+
+use super::error::{read_text, Fallible, LearnError};
 
 /// What a run trains.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -256,17 +258,17 @@ impl Default for NetConfig {
 
 impl TrainConfig {
     /// Parses a TOML config; the error names the bad field.
-    pub fn from_toml(text: &str) -> Result<Self, String> {
-        let config: Self = toml::from_str(text).map_err(|e| e.to_string())?;
+    pub fn from_toml(text: &str) -> Fallible<Self> {
+        let config: Self =
+            toml::from_str(text).map_err(|source| LearnError::Toml { path: None, source })?;
         config.validate()?;
         Ok(config)
     }
 
-    /// Reads and parses a TOML config file.
-    pub fn load(path: &std::path::Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        Self::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))
+    /// Reads and parses a TOML config file; the error names the file and the bad field.
+    pub fn load(path: &std::path::Path) -> Fallible<Self> {
+        let text = read_text(path)?;
+        Self::from_toml(&text).map_err(|e| e.in_config_file(path))
     }
 
     /// Whether a checkpoint made under `other` can continue under `self`: everything but
@@ -281,7 +283,7 @@ impl TrainConfig {
     }
 
     /// Checks values that TOML types cannot; names the first bad field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Fallible<()> {
         let p = &self.ppo;
         let checks: [(bool, &str); 12] = [
             (!self.name.is_empty(), "`name` is empty"),
@@ -313,12 +315,12 @@ impl TrainConfig {
             ),
         ];
         if let Some((_, why)) = checks.iter().find(|(ok, _)| !ok) {
-            return Err(why.to_string());
+            return Err(LearnError::config(*why));
         }
         if let Some(w) = &self.warm_start {
             let checks: [(bool, &str); 6] = [
                 (
-                    w.expert == crate::onnx::card::SCRIPTED,
+                    w.expert == pirate_policies::onnx::card::SCRIPTED,
                     "`warm_start.expert` must be `scripted`",
                 ),
                 (
@@ -340,28 +342,34 @@ impl TrainConfig {
                 ),
             ];
             if let Some((_, why)) = checks.iter().find(|(ok, _)| !ok) {
-                return Err(why.to_string());
+                return Err(LearnError::config(*why));
             }
         }
         if self.env.within_skills_from.is_some() && self.env.within.is_none() {
-            return Err("`env.within_skills_from` needs `env.within`".into());
+            return Err(LearnError::config(
+                "`env.within_skills_from` needs `env.within`",
+            ));
         }
         if self.env.within.is_some() && self.regime != Regime::Skill {
-            return Err("`env.within` is only for regime `skill`".into());
+            return Err(LearnError::config(
+                "`env.within` is only for regime `skill`",
+            ));
         }
         if self
             .env
             .within
             .as_deref()
-            .is_some_and(|w| w != crate::onnx::card::SCRIPTED)
+            .is_some_and(|w| w != pirate_policies::onnx::card::SCRIPTED)
         {
-            return Err("`env.within` must be `scripted`".into());
+            return Err(LearnError::config("`env.within` must be `scripted`"));
         }
         match (self.regime, self.skill, &self.skills_from) {
-            (Regime::Skill, None, _) => Err("regime `skill` needs `skill`".into()),
-            (Regime::Master, _, None) => Err("regime `master` needs `skills_from`".into()),
+            (Regime::Skill, None, _) => Err(LearnError::config("regime `skill` needs `skill`")),
+            (Regime::Master, _, None) => {
+                Err(LearnError::config("regime `master` needs `skills_from`"))
+            }
             (Regime::Srl | Regime::Master | Regime::HrlSimul, Some(_), _) => {
-                Err("`skill` is only for regime `skill`".into())
+                Err(LearnError::config("`skill` is only for regime `skill`"))
             }
             _ => Ok(()),
         }
@@ -398,22 +406,27 @@ state_set = "kinematic"
         let typo = MINIMAL.replace("total_steps", "total_step");
         assert!(TrainConfig::from_toml(&typo)
             .unwrap_err()
+            .to_string()
             .contains("total_step"));
         let skill = MINIMAL.replace("\"srl\"", "\"skill\"");
         assert!(TrainConfig::from_toml(&skill)
             .unwrap_err()
+            .to_string()
             .contains("needs `skill`"));
         let batch = format!("{MINIMAL}[ppo]\nminibatch = 5000\n");
         assert!(TrainConfig::from_toml(&batch)
             .unwrap_err()
+            .to_string()
             .contains("ppo.minibatch"));
         let warm = format!("{MINIMAL}[warm_start]\nexpert = \"scripted\"\nsteps = 100\n");
         assert!(TrainConfig::from_toml(&warm)
             .unwrap_err()
+            .to_string()
             .contains("regimes `skill` and `master`"));
         let within = MINIMAL.replace("[env]", "[env]\nwithin_skills_from = \"x\"");
         assert!(TrainConfig::from_toml(&within)
             .unwrap_err()
+            .to_string()
             .contains("needs `env.within`"));
     }
 }

@@ -1,0 +1,73 @@
+//! [`EndReason`]: why an episode ended, spelled one way (snake_case) everywhere it leaves the
+//! program — frames, trials, CSV, `pirate eval --json`, the browser.
+
+use serde::{Deserialize, Serialize};
+
+/// Why an episode ended. The text form ([`EndReason::as_str`], `Display`, serde) is the
+/// snake_case code; any detail (how a simulation diverged, what a policy said) travels beside
+/// it, never inside it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EndReason {
+    /// The front module reached the end point.
+    Success,
+    /// The step limit was reached.
+    StepLimit,
+    /// The simulation diverged (NaN, a body outside the pipe, a bad start pose).
+    Diverged,
+    /// Whatever drives the environment could not act (a policy or model error).
+    PolicyError,
+}
+
+impl EndReason {
+    /// Every reason, in declaration order.
+    pub const ALL: [EndReason; 4] = [
+        EndReason::Success,
+        EndReason::StepLimit,
+        EndReason::Diverged,
+        EndReason::PolicyError,
+    ];
+
+    /// The snake_case code (`success`, `step_limit`, `diverged`, `policy_error`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EndReason::Success => "success",
+            EndReason::StepLimit => "step_limit",
+            EndReason::Diverged => "diverged",
+            EndReason::PolicyError => "policy_error",
+        }
+    }
+
+    /// The reason whose code is `code`.
+    pub fn from_code(code: &str) -> Option<EndReason> {
+        EndReason::ALL.into_iter().find(|r| r.as_str() == code)
+    }
+
+    /// Whether the episode ended for good (no bootstrapping): anything but the step limit.
+    pub fn is_terminal(self) -> bool {
+        self != EndReason::StepLimit
+    }
+}
+
+impl std::fmt::Display for EndReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_reason_is_one_snake_case_code_in_text_and_json() {
+        for r in EndReason::ALL {
+            let code = r.as_str();
+            assert!(code.chars().all(|c| c.is_ascii_lowercase() || c == '_'));
+            assert_eq!(r.to_string(), code);
+            assert_eq!(serde_json::to_string(&r).unwrap(), format!("\"{code}\""));
+            assert_eq!(EndReason::from_code(code), Some(r));
+        }
+        assert_eq!(EndReason::from_code("StepLimit"), None);
+    }
+}

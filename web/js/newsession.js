@@ -1,0 +1,103 @@
+// The "New session" form: the scenario and controller lists (human, every agent, and human
+// as master over each hierarchical agent's skills), their descriptions, the seed, free or
+// study mode with the operator's name, the speed, and starting the session.
+
+import { api, showError, toast } from "./api.js";
+import { $ } from "./dom.js";
+import { controllerLabel } from "./vocab.js";
+
+/** The scenario chosen when the page opens, if the server has it. */
+const PREFERRED_SCENARIO = "eval-5-junction";
+
+function option(value, text) {
+  const o = document.createElement("option");
+  o.value = value;
+  o.textContent = text;
+  return o;
+}
+
+export class NewSessionForm {
+  /** The form; `started(info)` gets each session it starts. */
+  constructor(started) {
+    this.started = started;
+    this.scenarios = [];
+    this.agents = [];
+    for (const id of ["scenario", "controller", "mode"]) $(id).addEventListener("change", () => this.describe());
+    $("start").addEventListener("click", () => this.start());
+  }
+
+  /** Loads the scenarios and agents into the lists. */
+  async load() {
+    try {
+      const [scenarios, agents] = await Promise.all([api.scenarios(), api.agents()]);
+      this.scenarios = scenarios;
+      this.agents = agents;
+    } catch (e) {
+      showError(e, "Cannot load scenarios and agents");
+      return;
+    }
+    const sel = $("scenario");
+    sel.replaceChildren(...this.scenarios.map((s) => option(s.name, `${s.name} · ${s.summary}`)));
+    if (this.scenarios.some((s) => s.name === PREFERRED_SCENARIO)) sel.value = PREFERRED_SCENARIO;
+    const options = [option("human", "Human · keyboard / gamepad")];
+    for (const a of this.agents) options.push(option(`agent:${a.name}`, `Agent · ${a.name}`));
+    for (const a of this.agents.filter((x) => x.hierarchical)) {
+      options.push(option(`master:${a.name}`, `Human as master · ${a.name}'s skills`));
+    }
+    $("controller").replaceChildren(...options);
+    this.describe();
+  }
+
+  /** Describes the chosen scenario and controller; shows the study fields in study mode. */
+  describe() {
+    const sc = this.scenarios.find((s) => s.name === $("scenario").value);
+    $("scenario-desc").textContent = sc ? `${sc.description} (${sc.kind})` : "";
+    const dynamic = sc && sc.kind === "dynamic";
+    $("seed-note").textContent = dynamic ? "(picks the network; blank: random)" : "(blank: the server picks)";
+    const [kind, name] = $("controller").value.split(":");
+    const agent = this.agents.find((a) => a.name === name);
+    $("controller-desc").textContent =
+      kind === "human"
+        ? "You drive all twelve actuators."
+        : kind === "master"
+          ? `You pick the skills; ${name}'s skill policies drive.`
+          : agent
+            ? agent.description
+            : "";
+    const study = $("mode").value === "study";
+    $("operator-row").classList.toggle("hidden", !study);
+    $("study-note").classList.toggle("hidden", !study);
+  }
+
+  /** Starts a session from the form (a study trial needs the operator's name). */
+  async start() {
+    const [kind, name] = $("controller").value.split(":");
+    const body = {
+      scenario: $("scenario").value,
+      controller: kind === "human" ? "human" : name,
+      human_master: kind === "master",
+      mode: $("mode").value,
+      speed: Number($("speed").value),
+    };
+    const seed = $("seed").value.trim();
+    if (seed !== "") body.seed = Number(seed);
+    const operator = $("operator").value.trim();
+    if (operator) body.operator = operator;
+    if (body.mode === "study" && !operator) {
+      toast("A study trial needs the operator's name.", "error", "Study");
+      $("operator").focus();
+      return;
+    }
+    $("start").disabled = true;
+    try {
+      const info = await api.create(body);
+      const master = info.controller.kind === "human_master" ? " (you are the master)" : "";
+      toast(`${info.scenario}, ${controllerLabel(info.controller)}${master}`, "good", `Session ${info.id}`);
+      this.started(info);
+    } catch (e) {
+      showError(e, "Cannot start the session");
+    } finally {
+      $("start").disabled = false;
+    }
+  }
+}

@@ -95,7 +95,7 @@ async fn the_ui_drives_watches_studies_and_shows_results_in_chromium() {
             max_sessions: 8,
             idle_timeout: Duration::from_secs(600),
             recordings: Some(scratch.path().join("recordings")),
-            rerun_live: None,
+            ..ManagerConfig::default()
         },
         web_dir: repo().join("web"),
     })

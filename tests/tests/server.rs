@@ -22,7 +22,7 @@ fn config(dir: &TempDir, token: Option<&str>, max_sessions: usize) -> ServerConf
             max_sessions,
             idle_timeout: Duration::from_secs(600),
             recordings: Some(dir.path().join("recordings")),
-            rerun_live: None,
+            ..ManagerConfig::default()
         },
         web_dir: dir.path().join("web"),
     }

@@ -37,9 +37,10 @@ pub async fn scenarios() -> Json<Vec<ScenarioEntry>> {
 }
 
 /// `GET /api/agents`: every registered agent.
-pub async fn agents() -> Json<Vec<AgentEntry>> {
+pub async fn agents(State(st): State<AppState>) -> Json<Vec<AgentEntry>> {
     Json(
-        pirate_policies::registry::Registry::bundled()
+        st.manager
+            .registry()
             .list()
             .iter()
             .map(AgentEntry::from)

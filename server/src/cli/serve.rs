@@ -4,6 +4,7 @@
 use crate::app::{self, ServerConfig};
 use crate::session::ManagerConfig;
 use clap::Args;
+use pirate_policies::registry::Registry;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -89,6 +90,7 @@ impl ServeArgs {
                 .unwrap_or_else(|| data_dir().join("study.sqlite")),
             token: self.token.clone(),
             sessions: ManagerConfig {
+                registry: Registry::bundled(),
                 max_sessions: self.max_sessions,
                 idle_timeout: Duration::from_secs(self.idle_timeout_s),
                 recordings: (!self.no_recordings).then(|| {

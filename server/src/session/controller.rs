@@ -4,8 +4,9 @@
 
 use crate::protocol::{Controller, ErrorCode};
 use pirate_policies::executor::{Hierarchical, Master};
+use pirate_policies::registry::{Registry, RegistryError};
 use pirate_policies::skill::Skill;
-use pirate_policies::{registry, Command, Context, Policy, PolicyError};
+use pirate_policies::{Command, Context, Policy, PolicyError};
 use pirate_sim::env::Action;
 use pirate_sim::robot::layout::NUM_WHEELS;
 use std::sync::{Arc, Mutex};
@@ -63,7 +64,7 @@ pub enum Driver {
 impl Driver {
     /// The driver of `controller`. Errors carry the API error code: `unknown_agent`, or
     /// `conflict` for a human master over a human or an agent that has no skills.
-    pub fn build(controller: &Controller) -> Result<Self, (ErrorCode, String)> {
+    pub fn build(controller: &Controller, agents: &Registry) -> Result<Self, (ErrorCode, String)> {
         match controller {
             Controller::Human => Ok(Self::Human { last: None }),
             Controller::HumanMaster { agent } if agent == crate::protocol::HUMAN_CONTROLLER => {
@@ -73,19 +74,15 @@ impl Driver {
                 ))
             }
             Controller::HumanMaster { agent } => {
-                let skills = registry::Registry::bundled()
-                    .skills(agent)
-                    .map_err(|e| match e {
-                        registry::RegistryError::NotHierarchical { .. } => {
-                            (ErrorCode::Conflict, e.to_string())
-                        }
-                        _ => (ErrorCode::UnknownAgent, e.to_string()),
-                    })?;
+                let skills = agents.skills(agent).map_err(|e| match e {
+                    RegistryError::NotHierarchical { .. } => (ErrorCode::Conflict, e.to_string()),
+                    _ => (ErrorCode::UnknownAgent, e.to_string()),
+                })?;
                 let choice = SkillChoice::new();
                 let agent = Hierarchical::new(Box::new(HumanMaster(choice.clone())), skills);
                 Ok(Self::HumanMaster { agent, choice })
             }
-            Controller::Agent { agent } => registry::Registry::bundled()
+            Controller::Agent { agent } => agents
                 .agent(agent)
                 .map(Self::Agent)
                 .map_err(|e| (ErrorCode::UnknownAgent, e.to_string())),
@@ -167,7 +164,7 @@ mod tests {
             obs: &obs,
             env: &env,
         };
-        let mut c = Driver::build(&Controller::Human).unwrap();
+        let mut c = Driver::build(&Controller::Human, Registry::bundled()).unwrap();
         let t0 = Instant::now();
         let action = [0.5; 12];
         c.set_action(action, t0);

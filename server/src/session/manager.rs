@@ -6,7 +6,7 @@ use super::runner::{self, now_ms, SessionCommand, Shared};
 use crate::protocol::{Controller, CreateSession, ErrorCode, Scene, SessionInfo, SessionStatus};
 use crate::recording::Recorder;
 use crate::study::StudyDb;
-use pirate_policies::registry;
+use pirate_policies::registry::Registry;
 use pirate_sim::env::layout::StateSet;
 use pirate_sim::env::{Env, EnvConfig};
 use pirate_sim::scenario;
@@ -17,9 +17,11 @@ use std::sync::mpsc::{self, Sender};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// Limits of a session manager.
-#[derive(Clone, Debug)]
+/// Limits of a session manager, and the agents its sessions may run.
+#[derive(Clone)]
 pub struct ManagerConfig {
+    /// The agents sessions are driven by (opened once; the bundled models by default).
+    pub registry: &'static Registry,
     /// Most sessions running at once.
     pub max_sessions: usize,
     /// A session without viewers and without commands for this long is ended.
@@ -30,9 +32,22 @@ pub struct ManagerConfig {
     pub rerun_live: Option<String>,
 }
 
+impl std::fmt::Debug for ManagerConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ManagerConfig")
+            .field("agents", &self.registry.names())
+            .field("max_sessions", &self.max_sessions)
+            .field("idle_timeout", &self.idle_timeout)
+            .field("recordings", &self.recordings)
+            .field("rerun_live", &self.rerun_live)
+            .finish()
+    }
+}
+
 impl Default for ManagerConfig {
     fn default() -> Self {
         Self {
+            registry: Registry::bundled(),
             max_sessions: 16,
             idle_timeout: Duration::from_secs(600),
             recordings: None,
@@ -163,6 +178,11 @@ impl SessionManager {
         }
     }
 
+    /// The agents this manager's sessions may run.
+    pub fn registry(&self) -> &'static Registry {
+        self.config.registry
+    }
+
     /// A fresh viewer id (never 0).
     pub fn viewer_id(&self) -> u64 {
         self.next_viewer.fetch_add(1, Ordering::Relaxed)
@@ -186,7 +206,7 @@ impl SessionManager {
         let sc = scenario::find(&req.scenario)
             .map_err(|e| invalid(ErrorCode::BadScenario)(e.to_string()))?;
         let controller = Controller::from_request(&req.controller, req.human_master);
-        let driver = Driver::build(&controller)
+        let driver = Driver::build(&controller, self.config.registry)
             .map_err(|(code, message)| CreateError::Invalid { code, message })?;
         {
             let sessions = self.sessions.lock().unwrap_or_else(|e| e.into_inner());
@@ -196,7 +216,9 @@ impl SessionManager {
         }
         // Sessions are visual (viewers get the depth image); an agent's model may ask for
         // another image size, and a kinematic model reads the kinematic prefix.
-        let camera = registry::Registry::bundled()
+        let camera = self
+            .config
+            .registry
             .info(&req.controller)
             .map(|info| info.env_config(EnvConfig::default()).camera)
             .unwrap_or_default();
@@ -381,6 +403,34 @@ mod tests {
         assert!(m.create(&human("straight-2m")).is_ok());
         m.stop_all();
         assert!(m.list().is_empty());
+    }
+
+    #[test]
+    fn sessions_run_the_agents_of_the_managers_own_registry() {
+        let empty = std::env::temp_dir().join(format!("pirate-no-models-{}", std::process::id()));
+        std::fs::create_dir_all(&empty).unwrap();
+        let builtins: &'static Registry = Box::leak(Box::new(Registry::open(&empty).unwrap()));
+        let m = SessionManager::new(
+            ManagerConfig {
+                registry: builtins,
+                ..ManagerConfig::default()
+            },
+            None,
+        );
+        assert!(m
+            .create(&CreateSession::new("straight-2m", "scripted"))
+            .is_ok());
+        match m.create(&CreateSession::new("straight-2m", "hrl-visual")) {
+            Err(CreateError::Invalid { code, .. }) => assert_eq!(code, ErrorCode::UnknownAgent),
+            other => panic!("{:?}", other.map(|s| s.id.clone())),
+        }
+        let bundled = SessionManager::new(ManagerConfig::default(), None);
+        assert!(bundled
+            .create(&CreateSession::new("straight-2m", "hrl-visual"))
+            .is_ok());
+        m.stop_all();
+        bundled.stop_all();
+        let _ = std::fs::remove_dir_all(&empty);
     }
 
     #[test]

@@ -37,10 +37,7 @@ pub struct EpisodeResult {
 impl EpisodeResult {
     /// The reason with its detail, for people: `step_limit`, `diverged (body outside…)`.
     pub fn reason_text(&self) -> String {
-        match &self.detail {
-            Some(d) => format!("{} ({d})", self.reason),
-            None => self.reason.to_string(),
-        }
+        self.reason.with_detail(self.detail.as_deref())
     }
 }
 

@@ -103,11 +103,6 @@ impl Controller {
             Controller::Agent { agent } | Controller::HumanMaster { agent } => agent,
         }
     }
-
-    /// Whether a human picks the skills.
-    pub fn human_master(&self) -> bool {
-        matches!(self, Controller::HumanMaster { .. })
-    }
 }
 
 impl std::fmt::Display for Controller {
@@ -152,7 +147,7 @@ mod tests {
             assert_eq!(serde_json::from_str::<Controller>(json).unwrap(), c);
             assert_eq!(Controller::from_parts(c.kind(), c.name()), c);
             assert_eq!(ControllerKind::from_code(c.kind().as_str()), Some(c.kind()));
-            assert_eq!(c.human_master(), master);
+            assert_eq!(c.kind() == ControllerKind::HumanMaster, master);
         }
     }
 }

@@ -189,7 +189,7 @@ impl Runner {
 
     /// Whether the episode has ended.
     fn ended(&self) -> bool {
-        self.env.info().end.is_some() || self.info.status == SessionStatus::Ended
+        self.info.status == SessionStatus::Ended
     }
 
     /// Wall time until the next control step is due at real time × speed.

@@ -71,32 +71,21 @@ trait Code: Sized + Copy {
     fn parse(code: &str) -> Option<Self>;
 }
 
-impl Code for EndReason {
-    fn code(self) -> &'static str {
-        self.as_str()
-    }
-    fn parse(code: &str) -> Option<Self> {
-        EndReason::from_code(code)
-    }
+/// Each of these enums is stored by its `as_str` code and read back with `from_code`.
+macro_rules! stored_by_code {
+    ($($t:ty),*) => {$(
+        impl Code for $t {
+            fn code(self) -> &'static str {
+                self.as_str()
+            }
+            fn parse(code: &str) -> Option<Self> {
+                <$t>::from_code(code)
+            }
+        }
+    )*};
 }
 
-impl Code for Mode {
-    fn code(self) -> &'static str {
-        self.as_str()
-    }
-    fn parse(code: &str) -> Option<Self> {
-        Mode::from_code(code)
-    }
-}
-
-impl Code for ControllerKind {
-    fn code(self) -> &'static str {
-        self.as_str()
-    }
-    fn parse(code: &str) -> Option<Self> {
-        ControllerKind::from_code(code)
-    }
-}
+stored_by_code!(EndReason, Mode, ControllerKind);
 
 /// A [`Code`] as a SQL value.
 struct Sql<T>(T);

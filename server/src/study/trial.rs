@@ -104,10 +104,7 @@ impl NewTrial {
 
     /// The end reason with its detail, for people: `step_limit`, `diverged (…)`.
     pub fn reason_text(&self) -> String {
-        match &self.end_detail {
-            Some(d) => format!("{} ({d})", self.end_reason),
-            None => self.end_reason.to_string(),
-        }
+        self.end_reason.with_detail(self.end_detail.as_deref())
     }
 }
 

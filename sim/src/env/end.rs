@@ -43,6 +43,14 @@ impl EndReason {
         EndReason::ALL.into_iter().find(|r| r.as_str() == code)
     }
 
+    /// The reason with its detail, for people: `step_limit`, `diverged (body w3 left the pipe)`.
+    pub fn with_detail(self, detail: Option<&str>) -> String {
+        match detail {
+            Some(d) => format!("{self} ({d})"),
+            None => self.to_string(),
+        }
+    }
+
     /// Whether the episode ended for good (no bootstrapping): anything but the step limit.
     pub fn is_terminal(self) -> bool {
         self != EndReason::StepLimit
@@ -69,5 +77,10 @@ mod tests {
             assert_eq!(EndReason::from_code(code), Some(r));
         }
         assert_eq!(EndReason::from_code("StepLimit"), None);
+        assert_eq!(
+            EndReason::Diverged.with_detail(Some("w3 left the pipe")),
+            "diverged (w3 left the pipe)"
+        );
+        assert_eq!(EndReason::StepLimit.with_detail(None), "step_limit");
     }
 }

@@ -107,8 +107,8 @@ impl World {
             .natural_frequency = config.contact_frequency;
 
         let pipe_groups = InteractionGroups::new(PIPE_GROUP, ROBOT_GROUP, InteractionTestMode::And);
-        let n = network.segments.len();
-        for (i, seg) in network.segments.iter().enumerate() {
+        let n = network.segments().len();
+        for (i, seg) in network.segments().iter().enumerate() {
             let wall = PipeWall::new(seg.shape, network.radius(), i == 0, i + 1 == n);
             let collider = ColliderBuilder::new(SharedShape::new(wall))
                 .position(seg.pose)

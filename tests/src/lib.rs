@@ -5,6 +5,7 @@
 pub mod probe;
 
 use pirate_sim::pipe::{PipeNetwork, SegmentSpec};
+use pirate_sim::world::World;
 use std::path::PathBuf;
 
 pub use tempfile::TempDir;
@@ -50,6 +51,26 @@ pub fn l_pipe(d: f32, rise_m: f32) -> PipeNetwork {
 /// Arclength where the vertical part of an [`l_pipe`] of diameter `d` begins (m).
 pub fn l_pipe_rise_start(d: f32) -> f32 {
     L_PIPE_LEAD_M + 2.0 * d * std::f32::consts::FRAC_PI_2
+}
+
+/// Holds `action` on `w` for `seconds` of simulated time; returns the physics steps taken.
+///
+/// # Panics
+/// If the simulation diverges.
+pub fn run(w: &mut World, action: &[f32; 12], seconds: f32) -> usize {
+    w.set_action(action);
+    let n = (seconds / w.config.dt).round() as usize;
+    for _ in 0..n {
+        w.step().expect("simulation stays sound");
+    }
+    n
+}
+
+/// How far along the network the robot's front module is (m).
+pub fn progress(w: &World) -> f32 {
+    w.network
+        .project(w.pose(w.robot.handles.modules[0]).translation)
+        .s
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@ use pirate_sim::robot::{ControlMode, RobotParams};
 use pirate_sim::scenario;
 use pirate_sim::sensors::readings;
 use pirate_sim::world::{PhysicsConfig, StartPose, World};
-use pirate_tests::{l_pipe, l_pipe_rise_start};
+use pirate_tests::{l_pipe, l_pipe_rise_start, progress, run};
 use rand::{Rng, SeedableRng};
 
 const CLAMP: [f32; 12] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.3, 0.3, 0.0, 0.3, 0.3, 0.0];
@@ -36,20 +36,6 @@ fn vertical(clamped: bool) -> World {
         clamped,
     };
     World::new(net, RobotParams::default(), PhysicsConfig::default(), start)
-}
-
-fn run(w: &mut World, action: &[f32; 12], seconds: f32) {
-    w.set_action(action);
-    let n = (seconds / w.config.dt).round() as usize;
-    for _ in 0..n {
-        w.step().expect("simulation stays sound");
-    }
-}
-
-fn progress(w: &World) -> f32 {
-    w.network
-        .project(w.pose(w.robot.handles.modules[0]).translation)
-        .s
 }
 
 fn with_wheels(base: [f32; 12], v: f32) -> [f32; 12] {

@@ -120,11 +120,11 @@ fn eval_5_junction_climbs_and_runs_upside_down() {
     let len = net.length();
     assert!((6.4..=6.8).contains(&len), "length {len}");
     assert_eq!(net.bends().count(), 5);
-    let vertical = net.segments.iter().any(|seg| {
+    let vertical = net.segments().iter().any(|seg| {
         matches!(seg.shape, SegmentShape::Straight { .. }) && seg.entry.tangent().z.abs() > 0.99
     });
     assert!(vertical, "no vertical section");
-    let upside_down = net.segments.iter().any(|seg| {
+    let upside_down = net.segments().iter().any(|seg| {
         matches!(seg.shape, SegmentShape::Straight { .. })
             && (seg.entry.rotation * Vector::Z).z < -0.99
     });

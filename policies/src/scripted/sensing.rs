@@ -32,7 +32,7 @@ pub struct Bend {
 /// The bends of `network` in travel order.
 pub fn bends(network: &PipeNetwork) -> Vec<Bend> {
     network
-        .segments
+        .segments()
         .iter()
         .filter(|seg| matches!(seg.shape, SegmentShape::Bend { .. }))
         .enumerate()

@@ -121,7 +121,7 @@ fn show_text(sc: &Scenario, seed: u64) -> String {
     ]
     .map(String::from)
     .to_vec()];
-    for (i, seg) in net.segments.iter().enumerate() {
+    for (i, seg) in net.segments().iter().enumerate() {
         let (kind, radius, dir) = match seg.shape {
             SegmentShape::Straight { .. } => ("straight", String::new(), String::new()),
             SegmentShape::Bend { radius } => (
@@ -164,7 +164,7 @@ fn r(x: f32) -> f64 {
 fn show_json(sc: &Scenario, seed: u64) -> Value {
     let net: PipeNetwork = sc.network(seed);
     let segments: Vec<Value> = net
-        .segments
+        .segments()
         .iter()
         .map(|seg| match seg.shape {
             SegmentShape::Straight { .. } => json!({

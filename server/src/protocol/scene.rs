@@ -176,7 +176,7 @@ impl Scene {
         let config = env.config();
         let p = &config.robot;
         let segments = net
-            .segments
+            .segments()
             .iter()
             .map(|seg| {
                 let (kind, bend_radius_m) = match seg.shape {

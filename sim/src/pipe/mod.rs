@@ -1,5 +1,6 @@
 //! Pipe networks: segments, the arclength-parameterised centerline and its projection.
 
+pub mod index;
 pub mod network;
 pub mod segment;
 

@@ -1,5 +1,6 @@
 //! A pipe network: a chain of placed segments from an entry to an end point.
 
+use super::index::{SegmentIndex, QUERY_REACH_M};
 use super::segment::{
     place, CenterlineFrame, LocalProjection, PlacedSegment, SegmentShape, SegmentSpec,
 };
@@ -18,8 +19,11 @@ pub struct PipeNetwork {
     pub diameter: Real,
     /// The segments as specified.
     pub specs: Vec<SegmentSpec>,
-    /// The segments placed in the world, in travel order.
-    pub segments: Vec<PlacedSegment>,
+    /// The segments placed in the world, in travel order (read with [`Self::segments`]).
+    segments: Vec<PlacedSegment>,
+    /// The segments' bounding-volume tree, for projections whose cost does not grow with the
+    /// network.
+    index: SegmentIndex,
 }
 
 /// A world point projected onto the network's centerline.
@@ -53,11 +57,18 @@ impl PipeNetwork {
             s = seg.s_end();
             segments.push(seg);
         }
+        let index = SegmentIndex::new(&segments);
         Self {
             diameter,
             specs,
             segments,
+            index,
         }
+    }
+
+    /// The segments placed in the world, in travel order.
+    pub fn segments(&self) -> &[PlacedSegment] {
+        &self.segments
     }
 
     /// Inner radius of the pipe (m).
@@ -104,14 +115,14 @@ impl PipeNetwork {
     /// Points before the entry or past the end point get an arclength outside
     /// `[0, length()]`, extrapolated along the first and last straight.
     pub fn project(&self, p: Vector) -> Projection {
-        let mut best: Option<(usize, LocalProjection, Real)> = None;
-        for (i, seg) in self.segments.iter().enumerate() {
-            let lp = seg.project(p);
-            let d = lp.offset.length_squared();
-            if best.as_ref().is_none_or(|(_, _, bd)| d < *bd) {
-                best = Some((i, lp, d));
-            }
-        }
+        // The segments near `p` hold every segment within reach; if the closest of them is
+        // within reach, no other segment can be closer, and the lowest index wins a tie as in
+        // a scan of all of them (which points out of reach get).
+        let near = self.closest_of(self.index.near(p), p);
+        let best = match near {
+            Some((_, _, d)) if d <= QUERY_REACH_M * QUERY_REACH_M => near,
+            _ => self.closest_of(0..self.segments.len(), p),
+        };
         let Some((i, lp, _)) = best else {
             return Projection {
                 segment: 0,
@@ -140,6 +151,27 @@ impl PipeNetwork {
             tangent: lp.tangent,
             point: lp.point,
         }
+    }
+
+    /// The segment among `candidates` whose centerline is closest to `p` (the lowest index
+    /// among equals), with its projection and squared distance.
+    fn closest_of(
+        &self,
+        candidates: impl Iterator<Item = usize>,
+        p: Vector,
+    ) -> Option<(usize, LocalProjection, Real)> {
+        let mut best: Option<(usize, LocalProjection, Real)> = None;
+        for i in candidates {
+            let lp = self.segments[i].project(p);
+            let d = lp.offset.length_squared();
+            if best
+                .as_ref()
+                .is_none_or(|(bi, _, bd)| d < *bd || (d == *bd && i < *bi))
+            {
+                best = Some((i, lp, d));
+            }
+        }
+        best
     }
 
     /// Checks the network can be built and simulated; returns what is wrong otherwise.
@@ -271,6 +303,38 @@ mod tests {
         assert!((before.s + 0.3).abs() < 1e-5);
         let beyond = net.project(net.end_point() + Vector::Z * 0.5);
         assert!((beyond.s - net.length() - 0.5).abs() < 1e-4);
+    }
+
+    /// The indexed projection gives exactly what a scan of every segment gives, near the
+    /// centerline, inside and outside the pipe, and far away, in a 100-bend network.
+    #[test]
+    fn indexed_projection_equals_a_scan_of_every_segment() {
+        let mut specs = vec![SegmentSpec::Straight { length: 1.0 }];
+        for k in 0..100 {
+            specs.push(SegmentSpec::Bend {
+                radius_d: 1.0 + (k % 3) as Real,
+                direction_deg: [90.0, 0.0, 270.0, 180.0][k % 4],
+            });
+            specs.push(SegmentSpec::Straight { length: 0.3 });
+        }
+        let net = PipeNetwork::new(0.1, specs);
+        let mut state = 12345u64;
+        let mut unit = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 40) as Real / (1u64 << 24) as Real * 2.0 - 1.0
+        };
+        for i in 0..4000 {
+            let s = net.length() * (i as Real / 4000.0);
+            let f = net.frame_at(s);
+            let spread = [0.03, 0.06, 0.3, 2.0][i % 4];
+            let p = f.origin + Vector::new(unit(), unit(), unit()) * spread;
+            let scan = net.closest_of(0..net.segments.len(), p).unwrap();
+            let indexed = net.project(p);
+            assert_eq!(indexed.segment, scan.0, "at {p:?}");
+            assert_eq!(indexed.point, scan.1.point, "at {p:?}");
+        }
     }
 
     #[test]

@@ -41,7 +41,7 @@ pub fn place(
 /// arclength span `[s0, s1]`, if any.
 fn bend_overlapping(network: &PipeNetwork, s0: Real, s1: Real) -> Option<Vector> {
     network
-        .segments
+        .segments()
         .iter()
         .filter(|seg| matches!(seg.shape, SegmentShape::Bend { .. }))
         .find(|seg| seg.s_start < s1 && seg.s_end() > s0)
@@ -148,7 +148,7 @@ mod tests {
     fn a_chain_in_a_bend_keeps_every_part_inside_the_pipe() {
         let net = bend_net();
         let p = RobotParams::default();
-        let bend = &net.segments[1];
+        let bend = &net.segments()[1];
         let s_front = bend.s_start + 0.5 * bend.length();
         let placed = place(&net, &p, s_front, 0.0, true);
         let parts = part_poses(&p, &placed.posture);

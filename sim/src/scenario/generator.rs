@@ -143,7 +143,7 @@ fn draft(
 pub fn find_self_overlap(net: &PipeNetwork) -> Option<(usize, usize)> {
     let clearance = overlap_clearance(net.diameter);
     let r_max = net
-        .segments
+        .segments()
         .iter()
         .map(|s| match s.shape {
             SegmentShape::Bend { radius } => radius,
@@ -152,7 +152,7 @@ pub fn find_self_overlap(net: &PipeNetwork) -> Option<(usize, usize)> {
         .fold(0.0, Real::max);
     let min_gap = 2.0 * net.diameter + FRAC_PI_2 * r_max;
     let mut samples: Vec<(usize, Real, Vector)> = Vec::new();
-    for (i, seg) in net.segments.iter().enumerate() {
+    for (i, seg) in net.segments().iter().enumerate() {
         let n = (seg.length() / SAMPLE_STEP_M).ceil().max(1.0) as usize;
         for k in 0..=n {
             let s = seg.length() * k as Real / n as Real;
@@ -254,7 +254,7 @@ mod tests {
         };
         for seed in 0..20 {
             let net = generate(&g, 100.0, seed).unwrap();
-            assert_eq!(net.segments.len(), 1);
+            assert_eq!(net.segments().len(), 1);
             assert!((1.5..=3.0).contains(&net.length()), "{}", net.length());
             assert!(net.diameter == 0.08 || net.diameter == 0.125);
         }

@@ -169,7 +169,7 @@ impl Scenario {
             ScenarioKind::Static { segments } => {
                 let net = PipeNetwork::new(self.diameter_mm / 1000.0, segments.clone());
                 let bends = net
-                    .segments
+                    .segments()
                     .iter()
                     .filter(|s| matches!(s.shape, SegmentShape::Bend { .. }))
                     .count();

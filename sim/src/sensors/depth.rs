@@ -276,9 +276,9 @@ impl DepthScene {
     /// Prepares `network` for ray casting.
     pub fn new(network: &PipeNetwork) -> Self {
         let radius = network.radius() as f64;
-        let n = network.segments.len();
+        let n = network.segments().len();
         let segments = network
-            .segments
+            .segments()
             .iter()
             .enumerate()
             .map(|(i, seg)| {
@@ -801,7 +801,7 @@ mod tests {
         for (radius_d, dir) in [(1.0, 90.0), (2.0, 0.0), (1.0, 215.0), (3.0, 300.0)] {
             let net = bend_net(radius_d, dir);
             let scene = DepthScene::new(&net);
-            let bend = &net.segments[1];
+            let bend = &net.segments()[1];
             for _ in 0..80 {
                 // A random point inside the bend's tube and a random direction.
                 let s = rng.random_range(0.0..bend.length());

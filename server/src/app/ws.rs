@@ -20,6 +20,10 @@ use tokio::sync::mpsc;
 /// connection.
 pub const TRANSPORT_LIMIT: usize = 1 << 20;
 
+/// Bytes read from a viewer's socket at a time. The transport zeroes this much before every
+/// read, and viewers send small messages: the 128 KiB default cost more than the frames.
+pub const READ_BUFFER: usize = 16 * 1024;
+
 /// `GET /api/sessions/{id}/ws`.
 pub async fn upgrade(
     State(st): State<AppState>,
@@ -35,17 +39,14 @@ pub async fn upgrade(
     let authorized = Authorized::allows(&headers, &uri, &st);
     let viewer = st.manager.viewer_id();
     Ok(ws
+        .read_buffer_size(READ_BUFFER)
         .max_message_size(TRANSPORT_LIMIT)
         .max_frame_size(TRANSPORT_LIMIT)
         .on_upgrade(move |socket| view(socket, session, viewer, authorized)))
 }
 
 fn to_text(msg: &ServerMessage) -> Message {
-    Message::Text(
-        serde_json::to_string(msg)
-            .unwrap_or_else(|e| format!(r#"{{"type":"error","code":"internal","message":"{e}"}}"#))
-            .into(),
-    )
+    Message::Text(msg.to_json().into())
 }
 
 fn error_msg(code: ErrorCode, message: impl Into<String>) -> ServerMessage {
@@ -83,7 +84,7 @@ async fn view(socket: WebSocket, session: Arc<Session>, viewer: u64, authorized:
                 _ = tick.tick() => {
                     let latest = frames.borrow_and_update().clone();
                     if let Some(frame) = latest {
-                        if sink.send(to_text(&frame)).await.is_err() {
+                        if sink.send(Message::Text(frame.as_ref().into())).await.is_err() {
                             return;
                         }
                     }

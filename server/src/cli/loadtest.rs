@@ -8,6 +8,7 @@ use clap::Args;
 use futures_util::StreamExt;
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
+use tokio_tungstenite::tungstenite::protocol::WebSocketConfig;
 
 /// Options of `pirate loadtest`.
 #[derive(Args, Debug, Clone)]
@@ -153,8 +154,15 @@ fn sim_time(running: &app::Running, id: &str) -> f64 {
 
 /// Counts the frames one viewer receives until `deadline`.
 async fn count_frames(addr: SocketAddr, id: String, deadline: Instant) -> anyhow::Result<u64> {
-    let (mut ws, _) =
-        tokio_tungstenite::connect_async(format!("ws://{addr}/api/sessions/{id}/ws")).await?;
+    // A read buffer sized to the frames: the 128 KiB default is zeroed before every read,
+    // which cost the load generator more than the server's own work.
+    let config = WebSocketConfig::default().read_buffer_size(crate::app::ws::READ_BUFFER);
+    let (mut ws, _) = tokio_tungstenite::connect_async_with_config(
+        format!("ws://{addr}/api/sessions/{id}/ws"),
+        Some(config),
+        false,
+    )
+    .await?;
     let mut frames = 0;
     loop {
         let left = deadline.saturating_duration_since(Instant::now());

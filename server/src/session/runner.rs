@@ -40,8 +40,9 @@ pub enum SessionCommand {
 pub struct Shared {
     /// The session's summary as the thread last published it.
     info: watch::Sender<SessionInfo>,
-    /// The latest frame: viewers read it at their own rate and never queue frames.
-    pub frames: watch::Sender<Option<Arc<ServerMessage>>>,
+    /// The latest frame as its JSON text, serialised once for every viewer: viewers read it
+    /// at their own rate and never queue frames.
+    pub frames: watch::Sender<Option<Arc<str>>>,
     /// Events for every viewer (episode ended, session error).
     pub events: broadcast::Sender<ServerMessage>,
     /// The scene of the current episode.
@@ -380,8 +381,7 @@ impl Runner {
         self.info.sim_time_s = episode.sim_time_s;
         self.info.progress_m = episode.progress_m;
         self.shared.info.send_replace(self.info.clone());
-        self.shared
-            .frames
-            .send_replace(Some(Arc::new(ServerMessage::Frame(frame))));
+        let text = ServerMessage::Frame(frame).to_json();
+        self.shared.frames.send_replace(Some(text.into()));
     }
 }

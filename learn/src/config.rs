@@ -151,7 +151,7 @@ pub struct EnvSection {
     #[serde(default)]
     pub camera_alignment_weight: f32,
     /// First episode seed; episode `k` of env `i` uses a seed derived from it, the run seed,
-    /// `i` and `k` (kept away from the evaluation seeds 0..1000).
+    /// `i` and `k` (training seeds, from `pirate_sim::scenario::seeds::TRAINING_FROM` up).
     #[serde(default)]
     pub seed_offset: u64,
     /// Regime `skill`: train the skill inside whole tasks run by this hierarchical agent

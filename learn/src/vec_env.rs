@@ -2,6 +2,7 @@
 //! statistics, seeded episodes and exact restore: a worker logs the actions of its running
 //! episode, and a resumed run replays them (the simulation is deterministic).
 
+use pirate_sim::scenario::seeds;
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::thread::JoinHandle;
 
@@ -50,7 +51,8 @@ pub struct SlotState {
 }
 
 /// The seed of episode `episode` of env `index` in a run seeded `run_seed`: distinct per env
-/// and episode, and never below 1000 (the evaluation seeds stay unseen).
+/// and episode, and never below [`seeds::TRAINING_FROM`] (development and evaluation networks
+/// stay unseen).
 pub fn episode_seed(run_seed: u64, offset: u64, index: usize, episode: u64) -> u64 {
     let mut z = run_seed
         .wrapping_mul(0x9E37_79B9_7F4A_7C15)
@@ -59,7 +61,7 @@ pub fn episode_seed(run_seed: u64, offset: u64, index: usize, episode: u64) -> u
         .wrapping_add(offset);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    1000 + (z ^ (z >> 31)) % 1_000_000_000
+    seeds::TRAINING_FROM + (z ^ (z >> 31)) % 1_000_000_000
 }
 
 struct Slot {

@@ -11,6 +11,7 @@ use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
+use crate::outcome::{self, BendOutcome, Place};
 use crate::policy::{Context, Policy};
 use crate::registry::{self, RegistryError};
 
@@ -32,6 +33,12 @@ pub struct EpisodeResult {
     pub reason: EndReason,
     /// What went wrong, when the simulation diverged or the policy failed.
     pub detail: Option<String>,
+    /// Where the front module was at the end.
+    pub ended_at: Place,
+    /// What the agent was doing at the end: its skill and phase, if it has them.
+    pub activity: Option<String>,
+    /// Every bend the front module reached, and whether the robot got through it.
+    pub bends: Vec<BendOutcome>,
 }
 
 impl EpisodeResult {
@@ -75,6 +82,11 @@ impl EvalReport {
     pub fn total_sim_s(&self) -> f64 {
         self.episodes.iter().map(|e| f64::from(e.sim_s)).sum()
     }
+
+    /// Attempts and passes per bend kind over all episodes.
+    pub fn bend_tally(&self) -> Vec<outcome::BendTally> {
+        outcome::tally(self.episodes.iter().flat_map(|e| &e.bends))
+    }
 }
 
 /// Why an evaluation could not run.
@@ -113,6 +125,7 @@ pub fn run_episode(
     let (mut obs, mut info) = env.reset(seed);
     policy.reset(seed);
     let mut policy_error = None;
+    let mut furthest = info.progress_m;
     while info.end.is_none() {
         let ctx = Context {
             obs: &obs,
@@ -130,19 +143,28 @@ pub fn run_episode(
             .expect("the environment was reset above");
         obs = step.obs;
         info = step.info;
+        furthest = furthest.max(info.progress_m);
     }
     let (reason, detail) = match policy_error {
         Some(why) => (EndReason::PolicyError, Some(why)),
         None => (info.end.unwrap_or(EndReason::StepLimit), info.end_detail),
     };
+    let success = reason == EndReason::Success;
+    let net = &env
+        .world()
+        .expect("the environment was reset above")
+        .network;
     Ok(EpisodeResult {
         seed,
         distance_m: info.progress_m,
-        success: reason == EndReason::Success,
+        success,
         steps: info.steps,
         sim_s: info.sim_time_s,
         reason,
         detail,
+        ended_at: outcome::place(net, info.progress_m),
+        activity: policy.activity(),
+        bends: outcome::bends_reached(net, furthest, success),
     })
 }
 

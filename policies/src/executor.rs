@@ -93,6 +93,14 @@ impl Policy for Hierarchical {
         self.active = Some((skill, steps + 1));
         Ok(Command::of_skill(skill, out.action()))
     }
+
+    fn activity(&self) -> Option<String> {
+        let (skill, _) = self.active?;
+        Some(match self.skills[skill.index()].activity() {
+            Some(phase) => format!("{}: {phase}", skill.name()),
+            None => skill.name().to_string(),
+        })
+    }
 }
 
 #[cfg(test)]

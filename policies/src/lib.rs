@@ -10,6 +10,7 @@ pub mod baselines;
 pub mod eval;
 pub mod executor;
 pub mod onnx;
+pub mod outcome;
 pub mod policy;
 pub mod registry;
 pub mod regression;

@@ -89,4 +89,10 @@ pub trait Policy: Send {
     fn done(&self, _ctx: &Context) -> bool {
         false
     }
+
+    /// What the policy is doing now, for failure reports: the active skill and its phase
+    /// (`enter-turn: clamp_front`); `None` for policies without such a state.
+    fn activity(&self) -> Option<String> {
+        None
+    }
 }

@@ -86,12 +86,13 @@ fn below(x: f32, min: f32) -> bool {
     x.is_nan() || min.is_nan() || x < min
 }
 
-/// Runs one `[[expect]]` entry of `scenario` (seeds `0..episodes`, default
-/// [`DEFAULT_EPISODES`]) on `threads` threads and returns its failures; an agent that cannot
-/// be evaluated is a failure too.
+/// Runs one `[[expect]]` entry of `scenario` (its evaluation seeds, [`Expectation::seeds`])
+/// on `threads` threads and returns its failures; an agent that cannot be evaluated is a
+/// failure too.
 pub fn check_expectation(scenario: &Scenario, exp: &Expectation, threads: usize) -> Vec<String> {
     let episodes = exp.episodes.unwrap_or(DEFAULT_EPISODES);
-    match evaluate(scenario, &exp.agent, episodes, 0, threads, |_| {}) {
+    let first = exp.seeds().start;
+    match evaluate(scenario, &exp.agent, episodes, first, threads, |_| {}) {
         Ok(report) => check(exp, &report),
         Err(e) => vec![format!(
             "{} / {} / evaluation: got error \"{e}\", want a report",
@@ -118,6 +119,7 @@ pub fn check_all(scenarios: &[Scenario], threads: usize) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::outcome::Place;
     use pirate_sim::env::EndReason;
 
     fn episode(seed: u64, distance_m: f32, success: bool) -> EpisodeResult {
@@ -133,6 +135,13 @@ mod tests {
                 EndReason::StepLimit
             },
             detail: None,
+            ended_at: Place {
+                segment: 0,
+                kind: "straight",
+                bend: None,
+            },
+            activity: None,
+            bends: Vec::new(),
         }
     }
 
@@ -144,6 +153,7 @@ mod tests {
             max_distance_m: None,
             min_success_rate: None,
             episodes: None,
+            first_seed: None,
         }
     }
 

@@ -240,3 +240,21 @@ fn unknown_names_list_the_bundled_ones() {
         assert!(msg.contains(name), "{msg}");
     }
 }
+
+/// No bundled expectation runs a development or training seed: every `[[expect]]` entry is
+/// judged on evaluation seeds, which nobody tunes on.
+#[test]
+fn every_bundled_expectation_runs_evaluation_seeds_only() {
+    let eval = scenario::seeds::EVALUATION;
+    for sc in scenario::bundled() {
+        for e in &sc.expect {
+            let seeds = e.seeds();
+            assert!(
+                eval.start <= seeds.start && seeds.end <= eval.end,
+                "{} / {}: seeds {seeds:?} are not all evaluation seeds ({eval:?})",
+                sc.name,
+                e.agent
+            );
+        }
+    }
+}

@@ -78,6 +78,10 @@ impl Policy for EnterTurn {
         self.state = None;
     }
 
+    fn activity(&self) -> Option<String> {
+        self.state.as_ref().map(|st| super::phase_name(&st.phase))
+    }
+
     fn act(&mut self, ctx: &Context) -> Result<Command, PolicyError> {
         let w = world(ctx)?;
         let s = sense(w);

@@ -326,3 +326,15 @@ fn clamp_speed(q: Real, target: Real) -> Real {
 fn seek_speed(q: Real, target: Real, max: Real) -> Real {
     (SEEK_GAIN * (target - q)).clamp(-max, max)
 }
+
+/// A phase's name in snake case (`ClampFront` → `clamp_front`), for failure reports.
+fn phase_name<P: std::fmt::Debug>(phase: &P) -> String {
+    let mut out = String::new();
+    for (i, c) in format!("{phase:?}").chars().enumerate() {
+        if c.is_uppercase() && i > 0 {
+            out.push('_');
+        }
+        out.extend(c.to_lowercase());
+    }
+    out
+}

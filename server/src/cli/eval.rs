@@ -3,7 +3,7 @@
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
-use pirate_policies::eval::{evaluate, EvalReport};
+use pirate_policies::eval::{evaluate, EpisodeResult, EvalReport};
 use pirate_policies::registry;
 use pirate_sim::scenario;
 use serde_json::{json, Value};
@@ -103,6 +103,9 @@ fn report_json(report: &EvalReport, timing: &Timing) -> Value {
                 "sim_s": r3(e.sim_s),
                 "reason": e.reason,
                 "detail": e.detail,
+                "ended_at": e.ended_at,
+                "activity": e.activity,
+                "bends": e.bends,
             })
         })
         .collect();
@@ -112,6 +115,7 @@ fn report_json(report: &EvalReport, timing: &Timing) -> Value {
         "episodes": episodes,
         "mean_distance_m": r3(report.mean_distance_m),
         "success_rate": r3(report.success_rate),
+        "bend_kinds": report.bend_tally(),
         "threads": timing.threads,
         "wall_s": (timing.wall_s * 1e3).round() / 1e3,
         "real_time_factor": (timing.real_time_factor_per_core * 10.0).round() / 10.0,
@@ -127,14 +131,35 @@ fn report_table(report: &EvalReport, timing: &Timing) -> String {
     ));
     for e in &report.episodes {
         out.push_str(&format!(
-            "{:>6}  {:>12.3}  {:>7}  {:>6}  {:>8.2}  {}\n",
+            "{:>6}  {:>12.3}  {:>7}  {:>6}  {:>8.2}  {}{}\n",
             e.seed,
             e.distance_m,
             if e.success { "yes" } else { "no" },
             e.steps,
             e.sim_s,
-            e.reason_text()
+            e.reason_text(),
+            if e.success {
+                String::new()
+            } else {
+                where_text(e)
+            }
         ));
+    }
+    let tally = report.bend_tally();
+    if !tally.is_empty() {
+        out.push_str(&format!(
+            "\n{:<14}  {:>8}  {:>6}  {:>7}\n",
+            "BEND KIND", "ATTEMPTS", "PASSED", "RATE"
+        ));
+        for t in &tally {
+            out.push_str(&format!(
+                "{:<14}  {:>8}  {:>6}  {:>6.1}%\n",
+                t.kind,
+                t.attempts,
+                t.passed,
+                100.0 * f64::from(t.passed) / f64::from(t.attempts.max(1))
+            ));
+        }
     }
     out.push_str(&format!(
         "\nmean distance  {:.3} m\nsuccess rate   {:.1} % ({} of {})\n",
@@ -150,11 +175,40 @@ fn report_table(report: &EvalReport, timing: &Timing) -> String {
     out
 }
 
+/// Where a failed episode ended, for its table row: ` at segment 3 (bend left 1D) in
+/// enter-turn: clamp_front`.
+fn where_text(e: &EpisodeResult) -> String {
+    let place = match &e.ended_at.bend {
+        Some(b) => format!("bend {}", b.label()),
+        None => e.ended_at.kind.to_string(),
+    };
+    let mut text = format!(" at segment {} ({place})", e.ended_at.segment);
+    if let Some(a) = &e.activity {
+        text.push_str(&format!(" in {a}"));
+    }
+    text
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use pirate_policies::eval::EpisodeResult;
+    use pirate_policies::outcome::{BendKind, BendOutcome, Place};
     use pirate_sim::env::EndReason;
+
+    fn kind() -> BendKind {
+        BendKind {
+            direction: "left".into(),
+            radius_d: 1.0,
+        }
+    }
+
+    fn bend(passed: bool) -> BendOutcome {
+        BendOutcome {
+            segment: 1,
+            kind: kind(),
+            passed,
+        }
+    }
 
     fn fake() -> (EvalReport, Timing) {
         let episodes = vec![
@@ -166,6 +220,13 @@ mod tests {
                 sim_s: 10.0,
                 reason: EndReason::Success,
                 detail: None,
+                ended_at: Place {
+                    segment: 2,
+                    kind: "straight",
+                    bend: None,
+                },
+                activity: None,
+                bends: vec![bend(true)],
             },
             EpisodeResult {
                 seed: 4,
@@ -175,6 +236,13 @@ mod tests {
                 sim_s: 20.0,
                 reason: EndReason::StepLimit,
                 detail: None,
+                ended_at: Place {
+                    segment: 1,
+                    kind: "bend",
+                    bend: Some(kind()),
+                },
+                activity: Some("enter-turn: clamp_front".into()),
+                bends: vec![bend(false)],
             },
         ];
         let timing = Timing {
@@ -211,5 +279,25 @@ mod tests {
             "{text}"
         );
         assert!(text.contains("success rate   50.0 % (1 of 2)"), "{text}");
+        assert!(
+            text.contains("step_limit at segment 1 (bend left 1D) in enter-turn: clamp_front"),
+            "{text}"
+        );
+        assert!(
+            text.contains("left 1D                2       1    50.0%"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn json_says_where_a_failure_ended_and_tallies_the_bends() {
+        let (report, timing) = fake();
+        let j = report_json(&report, &timing);
+        assert_eq!(j["episodes"][1]["ended_at"]["segment"], 1);
+        assert_eq!(j["episodes"][1]["ended_at"]["bend"]["direction"], "left");
+        assert_eq!(j["episodes"][1]["activity"], "enter-turn: clamp_front");
+        assert_eq!(j["bend_kinds"][0]["kind"], "left 1D");
+        assert_eq!(j["bend_kinds"][0]["attempts"], 2);
+        assert_eq!(j["bend_kinds"][0]["passed"], 1);
     }
 }

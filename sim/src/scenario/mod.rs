@@ -27,6 +27,7 @@ mod bundled;
 pub mod error;
 pub mod generator;
 pub mod schema;
+pub mod seeds;
 mod validate;
 
 pub use bundled::{bundled, bundled_names, find};

@@ -280,4 +280,16 @@ pub struct Expectation {
     pub min_success_rate: Option<Real>,
     /// Number of episodes (seeds) to run, for dynamic scenarios.
     pub episodes: Option<u32>,
+    /// Seed of the first episode (the others follow it); default the first evaluation seed.
+    /// The seeds must all be evaluation seeds ([`super::seeds::EVALUATION`]).
+    pub first_seed: Option<u64>,
+}
+
+impl Expectation {
+    /// The seeds the entry runs: `first_seed` (default the first evaluation seed) and the
+    /// `episodes − 1` after it.
+    pub fn seeds(&self) -> std::ops::Range<u64> {
+        let first = self.first_seed.unwrap_or(super::seeds::EVALUATION.start);
+        first..first + u64::from(self.episodes.unwrap_or(1))
+    }
 }

@@ -97,6 +97,17 @@ pub(crate) fn parse(file: &str, text: &str) -> Res<Scenario> {
         if e.episodes == Some(0) {
             return Err(err(&f("episodes"), "must be at least 1".into()));
         }
+        let (seeds, eval) = (e.seeds(), super::seeds::EVALUATION);
+        if seeds.start < eval.start || seeds.end > eval.end {
+            return Err(err(
+                &f("first_seed"),
+                format!(
+                    "runs seeds {}..{}, which must be evaluation seeds ({}..{}): those below \
+                     are for development, those above for training",
+                    seeds.start, seeds.end, eval.start, eval.end
+                ),
+            ));
+        }
     }
 
     let scenario = Scenario {
@@ -556,6 +567,14 @@ segments = [
             (
                 format!("{st}[[expect]]\nsuccess = true\n"),
                 "expect[0].agent",
+            ),
+            (
+                format!("{st}[[expect]]\nagent = \"a\"\nfirst_seed = 0\n"),
+                "expect[0].first_seed",
+            ),
+            (
+                format!("{st}[[expect]]\nagent = \"a\"\nfirst_seed = 990\nepisodes = 20\n"),
+                "expect[0].first_seed",
             ),
             (
                 format!("{st}[episode]\nmax_steps = 0\n"),

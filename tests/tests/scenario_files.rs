@@ -47,9 +47,9 @@ fn every_bundled_scenario_builds_valid_networks_for_many_seeds() {
                 "{} seed {seed} overlaps",
                 sc.name
             );
-            let s = sc
-                .check_start(&net)
+            sc.check_start(&net)
                 .unwrap_or_else(|e| panic!("{} seed {seed}: start: {e}", sc.name));
+            let s = sc.start_arclength(&net, seed);
             assert!(
                 s >= ROBOT_LENGTH_M && s <= net.length(),
                 "{} seed {seed}: {s}",
@@ -99,12 +99,12 @@ fn skill_scenarios_start_where_the_skill_begins() {
     for seed in 0..SEEDS {
         let net = enter.network(seed);
         let (_, bend) = net.bends().next().expect("one bend");
-        assert!((enter.start_arclength(&net) - (bend.s_start - 0.1)).abs() < 1e-5);
+        assert!((enter.start_arclength(&net, seed) - (bend.s_start - 0.1)).abs() < 1e-5);
 
         let net = exit.network(seed);
         let (_, bend) = net.bends().next().expect("one bend");
         let mid = bend.s_start + 0.5 * bend.length();
-        assert!((exit.start_arclength(&net) - mid).abs() < 1e-5);
+        assert!((exit.start_arclength(&net, seed) - mid).abs() < 1e-5);
 
         let net = clamp.network(seed);
         assert_eq!(net.bends().count(), 0);

@@ -149,7 +149,7 @@ fn show_text(sc: &Scenario, seed: u64) -> String {
     out.push_str(&format!("end point:     {} m\n", fmt_vec(end.to_array())));
     out.push_str(&format!(
         "start:         s = {:.3} m, roll {}°\n",
-        sc.start_arclength(&net),
+        sc.start_arclength(&net, seed),
         sc.start.roll_deg
     ));
     out
@@ -196,7 +196,7 @@ fn show_json(sc: &Scenario, seed: u64) -> Value {
         "total_length_m": r(net.length()),
         "bends": net.bends().count(),
         "end_point_m": net.end_point().to_array().map(r),
-        "start_arclength_m": r(sc.start_arclength(&net)),
+        "start_arclength_m": r(sc.start_arclength(&net, seed)),
         "start_roll_deg": sc.start.roll_deg,
     })
 }

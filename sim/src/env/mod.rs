@@ -148,7 +148,7 @@ impl Env {
     /// Starts an episode: the network for `seed`, the robot clamped at the scenario's start.
     pub fn reset(&mut self, seed: u64) -> (Vec<Real>, Info) {
         let network = self.scenario.network(seed);
-        let s_front = self.scenario.start_arclength(&network);
+        let s_front = self.scenario.start_arclength(&network, seed);
         let start = StartPose {
             s_front,
             roll: self.scenario.start.roll_deg.to_radians(),

@@ -34,8 +34,8 @@ pub use bundled::{bundled, bundled_names, find};
 pub use error::{ScenarioError, StartError};
 pub use generator::{find_self_overlap, overlap_clearance, DraftProblem, GeneratorError};
 pub use schema::{
-    Direction, EpisodeSpec, Expectation, GeneratorSpec, RangeSpec, StartSpec, DEFAULT_MAX_STEPS,
-    DEFAULT_START_S,
+    Direction, EpisodeSpec, Expectation, GeneratorSpec, RangeSpec, StartDraw, StartSpec,
+    DEFAULT_MAX_STEPS, DEFAULT_START_S,
 };
 
 use crate::pipe::{PipeNetwork, SegmentShape, SegmentSpec};
@@ -124,21 +124,30 @@ impl Scenario {
         }
     }
 
-    /// Where the robot's front module starts on `net`, as an arclength from the entry (m).
+    /// Where the robot's front module starts on `net` in episode `seed`, as an arclength
+    /// from the entry (m).
     ///
     /// # Panics
     /// If the start does not fit `net` (see [`Scenario::check_start`]); never for networks
     /// returned by [`Scenario::network`] of a validated scenario.
-    pub fn start_arclength(&self, net: &PipeNetwork) -> Real {
-        self.check_start(net)
+    pub fn start_arclength(&self, net: &PipeNetwork, seed: u64) -> Real {
+        self.start_at(net, self.start.draw(seed))
             .unwrap_or_else(|e| panic!("scenario {}: start: {e}", self.name))
     }
 
-    /// The start arclength on `net`, or why it does not fit: the named bend must exist and
-    /// the start must lie in `[ROBOT_LENGTH_M, net.length()]`.
-    pub fn check_start(&self, net: &PipeNetwork) -> Result<Real, StartError> {
+    /// Whether the start fits `net` for every seed: the named bend exists and the start lies
+    /// in `[ROBOT_LENGTH_M, net.length()]` at both ends of its ranges.
+    pub fn check_start(&self, net: &PipeNetwork) -> Result<(), StartError> {
+        for draw in self.start.extremes() {
+            self.start_at(net, draw)?;
+        }
+        Ok(())
+    }
+
+    /// The start arclength on `net` for one draw of the start's ranges, or why it does not fit.
+    fn start_at(&self, net: &PipeNetwork, draw: StartDraw) -> Result<Real, StartError> {
         let s = match self.start.bend {
-            None => self.start.offset_m.unwrap_or(DEFAULT_START_S),
+            None => draw.offset_m.unwrap_or(DEFAULT_START_S),
             Some(k) => {
                 let Some((_, seg)) = net.bends().nth(k) else {
                     return Err(StartError::NoSuchBend {
@@ -146,9 +155,7 @@ impl Scenario {
                         bends: net.bends().count(),
                     });
                 };
-                seg.s_start
-                    + self.start.bend_fraction * seg.length()
-                    + self.start.offset_m.unwrap_or(0.0)
+                seg.s_start + draw.bend_fraction * seg.length() + draw.offset_m.unwrap_or(0.0)
             }
         };
         if s < ROBOT_LENGTH_M - 1e-5 {
@@ -235,7 +242,7 @@ length = 1.0
         let net = sc.network(7);
         assert_eq!(net, sc.network(8));
         assert!(net.validate().is_ok());
-        assert!((sc.start_arclength(&net) - DEFAULT_START_S).abs() < 1e-6);
+        assert!((sc.start_arclength(&net, 0) - DEFAULT_START_S).abs() < 1e-6);
         assert_eq!(sc.episode.max_steps, DEFAULT_MAX_STEPS);
         assert_eq!(sc.summary(), "2.31 m, 1 bend");
     }
@@ -247,7 +254,28 @@ length = 1.0
         let net = sc.network(0);
         let bend_len = 0.2 * std::f32::consts::FRAC_PI_2;
         let want = 1.0 + 0.5 * bend_len - 0.1;
-        assert!((sc.start_arclength(&net) - want).abs() < 1e-5);
+        assert!((sc.start_arclength(&net, 0) - want).abs() < 1e-5);
+    }
+
+    #[test]
+    fn a_start_range_is_drawn_per_seed_within_its_bounds() {
+        let text =
+            format!("{L_PIPE}\n[start]\nbend = 0\nbend_fraction = [0, 1]\noffset_m = [-0.3, 0]\n");
+        let sc = Scenario::from_toml_str("l.toml", &text).unwrap();
+        let net = sc.network(0);
+        let bend_len = 0.2 * std::f32::consts::FRAC_PI_2;
+        let starts: Vec<Real> = (0..50).map(|seed| sc.start_arclength(&net, seed)).collect();
+        for (seed, s) in starts.iter().enumerate() {
+            assert!(*s >= 1.0 - 0.3 - 1e-5 && *s <= 1.0 + bend_len + 1e-5, "{s}");
+            assert_eq!(*s, sc.start_arclength(&net, seed as u64), "reproducible");
+        }
+        let (lo, hi) = starts
+            .iter()
+            .fold((Real::MAX, Real::MIN), |(a, b), s| (a.min(*s), b.max(*s)));
+        assert!(hi - lo > 0.2, "starts spread over {lo}..{hi}");
+        let too_early = format!("{L_PIPE}\n[start]\nbend = 0\noffset_m = [-0.5, 0]\n");
+        let err = Scenario::from_toml_str("l.toml", &too_early).unwrap_err();
+        assert_eq!(err.field_path(), Some("start.offset_m"), "{err}");
     }
 
     #[test]

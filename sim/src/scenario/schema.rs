@@ -134,6 +134,12 @@ impl<T: Copy> RangeSpec<T> {
     }
 }
 
+impl<T: Copy + Default> Default for RangeSpec<T> {
+    fn default() -> Self {
+        Self::fixed(T::default())
+    }
+}
+
 impl<T: fmt::Display + PartialEq> fmt::Display for RangeSpec<T> {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
         if self.min == self.max {
@@ -248,7 +254,8 @@ pub const DEFAULT_START_S: Real = 0.6;
 ///
 /// Without `bend`, the start arclength is `offset_m` (default [`DEFAULT_START_S`]) from the
 /// entry. With `bend = k`, it is the entry of the k-th bend plus `bend_fraction` of that
-/// bend's arclength plus `offset_m` (default 0, may be negative).
+/// bend's arclength plus `offset_m` (default 0, may be negative). `bend_fraction` and
+/// `offset_m` are a number or a `[min, max]` range, drawn per episode seed ([`Self::draw`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StartSpec {
@@ -256,12 +263,57 @@ pub struct StartSpec {
     pub bend: Option<usize>,
     /// Fraction (0..=1) of the bend's arclength.
     #[serde(default)]
-    pub bend_fraction: Real,
+    pub bend_fraction: RangeSpec<Real>,
     /// Added arclength (m), may be negative.
-    pub offset_m: Option<Real>,
+    pub offset_m: Option<RangeSpec<Real>>,
     /// Robot roll about the pipe axis (degrees).
     #[serde(default)]
     pub roll_deg: Real,
+}
+
+/// A start's bend fraction and offset, as drawn for one episode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StartDraw {
+    /// Fraction of the named bend's arclength.
+    pub bend_fraction: Real,
+    /// Added arclength (m), if the scenario gives one.
+    pub offset_m: Option<Real>,
+}
+
+impl StartSpec {
+    /// The bend fraction and offset of episode `seed`: uniform in their ranges, from a
+    /// random stream of that seed's own (not the network's, so a dynamic scenario draws the
+    /// same network with or without a drawn start).
+    pub fn draw(&self, seed: u64) -> StartDraw {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5354_4152_5421);
+        let mut pick = |r: RangeSpec<Real>| {
+            if r.min >= r.max {
+                r.min
+            } else {
+                rng.random_range(r.min..=r.max)
+            }
+        };
+        StartDraw {
+            bend_fraction: pick(self.bend_fraction),
+            offset_m: self.offset_m.map(pick),
+        }
+    }
+
+    /// The draws at the ends of the ranges: a start that fits for all of them fits for
+    /// every seed, since the start arclength grows with both.
+    pub fn extremes(&self) -> [StartDraw; 2] {
+        [
+            StartDraw {
+                bend_fraction: self.bend_fraction.min,
+                offset_m: self.offset_m.map(|o| o.min),
+            },
+            StartDraw {
+                bend_fraction: self.bend_fraction.max,
+                offset_m: self.offset_m.map(|o| o.max),
+            },
+        ]
+    }
 }
 
 /// One `[[expect]]` entry: what an agent should reach on this scenario.

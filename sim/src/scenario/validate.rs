@@ -336,8 +336,10 @@ fn check_generator(file: &str, g: &GeneratorSpec) -> Res<()> {
 
 /// Checks the `[start]` fields on their own.
 fn check_start_fields(file: &str, s: &StartSpec) -> Res<()> {
-    in_range(file, "start.bend_fraction", s.bend_fraction, (0.0, 1.0))?;
-    if s.bend.is_none() && s.bend_fraction != 0.0 {
+    let f = s.bend_fraction;
+    in_range(file, "start.bend_fraction", f.min, (0.0, 1.0))?;
+    in_range(file, "start.bend_fraction", f.max, (f.min, 1.0))?;
+    if s.bend.is_none() && (f.min != 0.0 || f.max != 0.0) {
         return Err(ScenarioError::field(
             file,
             "start.bend_fraction",
@@ -345,11 +347,18 @@ fn check_start_fields(file: &str, s: &StartSpec) -> Res<()> {
         ));
     }
     if let Some(o) = s.offset_m {
-        if !o.is_finite() {
+        if !(o.min.is_finite() && o.max.is_finite()) {
             return Err(ScenarioError::field(
                 file,
                 "start.offset_m",
                 "must be finite",
+            ));
+        }
+        if o.min > o.max {
+            return Err(ScenarioError::field(
+                file,
+                "start.offset_m",
+                format!("min {} is greater than max {}", o.min, o.max),
             ));
         }
     }
@@ -378,14 +387,16 @@ fn check_dynamic_start(file: &str, g: &GeneratorSpec, diameter_mm: Real, s: &Sta
     };
     let err = |field: &str, msg: String| ScenarioError::field(file, field, msg);
     let nb = g.bends.min as usize;
+    let [low, high] = s.extremes();
     let (earliest, room_after) = match s.bend {
         None => {
-            let start = s.offset_m.unwrap_or(DEFAULT_START_S);
+            let start = low.offset_m.unwrap_or(DEFAULT_START_S);
+            let latest = high.offset_m.unwrap_or(DEFAULT_START_S);
             let mut shortest = g.lead_in_m.min + g.lead_out_m.min;
             if nb > 0 {
                 shortest += nb as Real * bend_min + (nb - 1) as Real * g.spacing_m.min;
             }
-            (start, shortest - start)
+            (start, shortest - latest)
         }
         Some(k) => {
             if k >= nb {
@@ -396,13 +407,13 @@ fn check_dynamic_start(file: &str, g: &GeneratorSpec, diameter_mm: Real, s: &Sta
                     ),
                 ));
             }
-            let offset = s.offset_m.unwrap_or(0.0);
             let earliest = g.lead_in_m.min
                 + k as Real * (g.spacing_m.min + bend_min)
-                + s.bend_fraction * bend_min
-                + offset;
+                + low.bend_fraction * bend_min
+                + low.offset_m.unwrap_or(0.0);
             // From the bend's entry there is at least the bend and the lead-out left.
-            let room = (1.0 - s.bend_fraction) * bend_min + g.lead_out_m.min - offset;
+            let room = (1.0 - high.bend_fraction) * bend_min + g.lead_out_m.min
+                - high.offset_m.unwrap_or(0.0);
             (earliest, room)
         }
     };

@@ -46,6 +46,17 @@ async fn create(addr: SocketAddr, body: Value) -> (u16, Value) {
     (status, r.json().await.unwrap_or(Value::Null))
 }
 
+/// `DELETE /api/sessions/{id}`: the answer's status.
+async fn delete(addr: SocketAddr, id: &str) -> u16 {
+    reqwest::Client::new()
+        .delete(format!("http://{addr}/api/sessions/{id}"))
+        .send()
+        .await
+        .unwrap()
+        .status()
+        .as_u16()
+}
+
 async fn get(addr: SocketAddr, path: &str) -> Value {
     reqwest::get(format!("http://{addr}{path}"))
         .await
@@ -145,7 +156,8 @@ async fn a_human_session_streams_its_scene_and_frames_and_follows_actions() {
     let frame = latest_frame(&mut ws).await;
     let p1 = frame["progress_m"].as_f64().unwrap();
     assert!(p1 > p0 + 0.2, "driving moved the robot from {p0} to {p1}");
-    assert!(frame["inputs"].as_u64().unwrap() >= 10, "{frame}");
+    // The same action 30 times over is one operator input.
+    assert_eq!(frame["inputs"], 1, "{frame}");
 
     // Dead-man: no input for well over 0.5 s stops the wheels.
     tokio::time::sleep(Duration::from_millis(1500)).await;
@@ -167,21 +179,28 @@ async fn a_human_session_streams_its_scene_and_frames_and_follows_actions() {
     assert_eq!(again["session"], id.as_str(), "{again}");
     let listed = get(addr, "/api/sessions").await;
     assert_eq!(listed.as_array().unwrap().len(), 1);
-    let deleted = reqwest::Client::new()
-        .delete(format!("http://{addr}/api/sessions/{id}"))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(deleted.status().as_u16(), 204);
+    assert_eq!(delete(addr, &id).await, 204);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_agent_session_runs_to_the_end_and_its_trial_is_in_the_results() {
     let dir = temp_dir("server-agent");
     let addr = start(&dir, None, 4).await;
+    // An agent drives alone: its session takes no operator's name.
+    let (status, err) = create(
+        addr,
+        json!({"scenario": "straight-2m", "controller": "naive-drive", "operator": "ci"}),
+    )
+    .await;
+    assert_eq!(status, 400, "{err}");
+    assert_eq!(err["code"], "bad_operator", "{err}");
+    assert!(
+        err["error"].as_str().unwrap().contains("`naive-drive`"),
+        "{err}"
+    );
     let (status, info) = create(
         addr,
-        json!({"scenario": "straight-2m", "controller": "naive-drive", "speed": 16.0, "operator": "ci"}),
+        json!({"scenario": "straight-2m", "controller": "naive-drive", "speed": 16.0}),
     )
     .await;
     assert_eq!(status, 201, "{info}");
@@ -238,12 +257,7 @@ async fn an_agent_session_runs_to_the_end_and_its_trial_is_in_the_results() {
     );
 
     // Once the session is gone, its recording comes from the file its episode end wrote.
-    let deleted = reqwest::Client::new()
-        .delete(format!("http://{addr}/api/sessions/{id}"))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(deleted.status().as_u16(), 204);
+    assert_eq!(delete(addr, &id).await, 204);
     let kept = reqwest::get(format!("http://{addr}/api/sessions/{id}/recording.rrd"))
         .await
         .unwrap();
@@ -272,6 +286,122 @@ async fn naive_drive_to_the_end(addr: SocketAddr) -> String {
     let mut ws = connect(addr, &id).await;
     next_of(&mut ws, "episode_ended", Duration::from_secs(60)).await;
     id
+}
+
+/// `GET` of `path` as text, with its status.
+async fn get_text(addr: SocketAddr, path: &str) -> (u16, String) {
+    let r = reqwest::get(format!("http://{addr}{path}")).await.unwrap();
+    (r.status().as_u16(), r.text().await.unwrap())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn ending_a_study_episode_midway_records_an_aborted_trial_with_its_recording() {
+    let dir = temp_dir("server-abort");
+    let addr = start(&dir, None, 4).await;
+    let free_id = naive_drive_to_the_end(addr).await;
+    let (status, info) = create(
+        addr,
+        json!({"scenario": "straight-2m", "controller": "human", "mode": "study", "operator": "P01"}),
+    )
+    .await;
+    assert_eq!(status, 201, "{info}");
+    let id = info["id"].as_str().unwrap().to_string();
+    let mut ws = connect(addr, &id).await;
+    send(&mut ws, json!({"type": "take_control"})).await;
+    let granted = next_of(&mut ws, "event", Duration::from_secs(5)).await;
+    assert_eq!(granted["event"], "control_granted", "{granted}");
+    // Two operator inputs: driving, then slower; the same action sent again is not one.
+    send(&mut ws, drive(1.0)).await;
+    for _ in 0..20 {
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        send(&mut ws, drive(1.0)).await;
+    }
+    send(&mut ws, drive(0.5)).await;
+    send(&mut ws, drive(0.5)).await;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let frame = latest_frame(&mut ws).await;
+    assert_eq!(frame["inputs"], 2, "{frame}");
+    assert!(frame["steps"].as_u64().unwrap() > 0, "{frame}");
+
+    assert_eq!(delete(addr, &id).await, 204);
+    let ended = next_of(&mut ws, "episode_ended", Duration::from_secs(5)).await;
+    assert_eq!(ended["reason"], "aborted", "{ended}");
+    let trial_id = ended["trial_id"]
+        .as_i64()
+        .expect("the aborted episode is a trial");
+    let last = next_of(&mut ws, "event", Duration::from_secs(5)).await;
+    assert_eq!(last["event"], "session_ended", "{last}");
+
+    let t = &get(addr, &format!("/api/trials?id={trial_id}")).await[0];
+    assert_eq!(t["session_id"], id.as_str(), "{t}");
+    assert_eq!(t["end_reason"], "aborted", "{t}");
+    assert_eq!(t["success"], false, "{t}");
+    assert_eq!(t["mode"], "study", "{t}");
+    assert_eq!(t["operator"], "P01", "{t}");
+    assert_eq!(t["inputs"], 2, "{t}");
+    let rrd = reqwest::get(format!("http://{addr}/api/sessions/{id}/recording.rrd"))
+        .await
+        .unwrap();
+    assert_eq!(
+        rrd.status().as_u16(),
+        200,
+        "the aborted session's recording"
+    );
+    assert!(rrd.bytes().await.unwrap().starts_with(b"RRF2"));
+
+    // The results of one mode hold only its trials.
+    let scenarios_of = |results: &Value| -> Vec<(String, String)> {
+        results
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|s| {
+                s["controllers"].as_array().unwrap().iter().map(|c| {
+                    (
+                        s["scenario"].as_str().unwrap().to_owned(),
+                        c["controller"]["kind"].as_str().unwrap().to_owned(),
+                    )
+                })
+            })
+            .collect()
+    };
+    let pair = |kind: &str| ("straight-2m".to_owned(), kind.to_owned());
+    let study = get(addr, "/api/study/results?mode=study").await;
+    assert_eq!(scenarios_of(&study), [pair("human")], "{study}");
+    let free = get(addr, "/api/study/results?mode=free").await;
+    assert_eq!(scenarios_of(&free), [pair("agent")], "{free}");
+    let both = get(addr, "/api/study/results").await;
+    assert_eq!(scenarios_of(&both).len(), 2, "{both}");
+    let (status, csv) = get_text(addr, "/api/study/results.csv?mode=study").await;
+    assert_eq!(status, 200);
+    assert_eq!(csv.lines().count(), 2, "{csv}");
+    assert!(
+        csv.lines()
+            .nth(1)
+            .unwrap()
+            .starts_with("straight-2m,human,human,1,0,"),
+        "{csv}"
+    );
+    let (status, err) = get_text(addr, "/api/study/results?mode=both").await;
+    assert_eq!(status, 400, "{err}");
+    assert!(err.contains("bad_query"), "{err}");
+
+    // The per-trial CSV: one row per trial, oldest first.
+    let (status, csv) = get_text(addr, "/api/trials.csv").await;
+    assert_eq!(status, 200);
+    let mut reader = csv::Reader::from_reader(csv.as_bytes());
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(header[0], "id");
+    let column = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    assert_eq!(&rows[0][column("session_id")], free_id.as_str());
+    assert_eq!(&rows[0][column("end_reason")], "success");
+    assert_eq!(&rows[1][column("id")], trial_id.to_string().as_str());
+    assert_eq!(&rows[1][column("end_reason")], "aborted");
+    assert_eq!(&rows[1][column("operator")], "P01");
+    let (_, study_csv) = get_text(addr, "/api/trials.csv?mode=study").await;
+    assert_eq!(study_csv.lines().count(), 2, "{study_csv}");
 }
 
 /// Why a rerun test fails when the rerun CLI (PyPI `rerun-sdk` 0.36.3, installed by
@@ -521,12 +651,7 @@ async fn a_live_rerun_viewer_receives_the_session() {
     cfg.sessions.rerun_live = Some(format!("rerun+http://127.0.0.1:{port}/proxy"));
     let addr = app::start(cfg).await.unwrap().addr;
     let id = naive_drive_to_the_end(addr).await;
-    let deleted = reqwest::Client::new()
-        .delete(format!("http://{addr}/api/sessions/{id}"))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(deleted.status().as_u16(), 204);
+    assert_eq!(delete(addr, &id).await, 204);
     // The stream flushes when the session's recorder goes; give the viewer side a moment.
     let deadline = Instant::now() + Duration::from_secs(20);
     let bytes = loop {

@@ -73,6 +73,7 @@ pub fn router(state: AppState, web_dir: PathBuf) -> Router {
             post(routes::control_session),
         )
         .route("/api/trials", get(routes::trials))
+        .route("/api/trials.csv", get(routes::trials_csv_route))
         .route("/api/study/results", get(routes::results))
         .route("/api/study/results.csv", get(routes::results_csv_route))
         .fallback_service(ServeDir::new(web_dir))
@@ -114,8 +115,11 @@ pub async fn start(config: ServerConfig) -> anyhow::Result<Running> {
         let mut tick = tokio::time::interval(Duration::from_secs(5));
         loop {
             tick.tick().await;
-            for id in reaper.expire_idle() {
-                tracing::info!(session = %id, "idle session expired");
+            let manager = reaper.clone();
+            if let Ok(ids) = tokio::task::spawn_blocking(move || manager.expire_idle()).await {
+                for id in ids {
+                    tracing::info!(session = %id, "idle session expired");
+                }
             }
         }
     });

@@ -3,10 +3,10 @@
 
 use super::{AppError, AppState, Authorized};
 use crate::protocol::{
-    AgentEntry, ControlCommand, CreateSession, ErrorCode, Health, ScenarioEntry, SessionInfo,
+    AgentEntry, ControlCommand, CreateSession, ErrorCode, Health, Mode, ScenarioEntry, SessionInfo,
 };
 use crate::session::SessionCommand;
-use crate::study::{results_csv, ScenarioResults, StudyDb, Trial, TrialFilter};
+use crate::study::{results_csv, trials_csv, ScenarioResults, StudyDb, Trial, TrialFilter};
 use axum::extract::rejection::{JsonRejection, QueryRejection};
 use axum::extract::{Path, Query, State};
 use axum::http::{header, StatusCode};
@@ -161,13 +161,16 @@ pub async fn recording(
         .into_response())
 }
 
-/// `DELETE /api/sessions/{id}`.
+/// `DELETE /api/sessions/{id}`: answers once the session's thread is done, so a running
+/// episode's aborted trial and the recording file are there when the answer is.
 pub async fn delete_session(
     State(st): State<AppState>,
     _: Authorized,
     Path(id): Path<String>,
 ) -> Result<StatusCode, AppError> {
-    if st.manager.remove(&id) {
+    let manager = st.manager.clone();
+    let key = id.clone();
+    if tokio::task::spawn_blocking(move || manager.remove(&key)).await? {
         Ok(StatusCode::NO_CONTENT)
     } else {
         Err(AppError::no_session(&id))
@@ -197,17 +200,45 @@ pub async fn trials(
     Ok(Json(with_db(&st, move |db| db.trials(&f)).await?))
 }
 
-/// `GET /api/study/results`.
-pub async fn results(State(st): State<AppState>) -> Result<Json<Vec<ScenarioResults>>, AppError> {
-    Ok(Json(with_db(&st, |db| db.results()).await?))
+/// The query of `GET /api/study/results(.csv)`: only the trials of one mode, if given.
+#[derive(Debug, Default, Deserialize)]
+pub struct ResultsQuery {
+    /// `free` or `study`; both when absent.
+    pub mode: Option<Mode>,
 }
 
-/// `GET /api/study/results.csv`.
-pub async fn results_csv_route(State(st): State<AppState>) -> Result<Response, AppError> {
-    let r = with_db(&st, |db| db.results()).await?;
-    Ok((
-        [(header::CONTENT_TYPE, "text/csv; charset=utf-8")],
-        results_csv(&r),
-    )
-        .into_response())
+/// `GET /api/study/results[?mode=free|study]`.
+pub async fn results(
+    State(st): State<AppState>,
+    query: Result<Query<ResultsQuery>, QueryRejection>,
+) -> Result<Json<Vec<ScenarioResults>>, AppError> {
+    let Query(q) = query?;
+    Ok(Json(with_db(&st, move |db| db.results(q.mode)).await?))
+}
+
+/// A CSV answer.
+fn csv_response(text: String) -> Response {
+    ([(header::CONTENT_TYPE, "text/csv; charset=utf-8")], text).into_response()
+}
+
+/// `GET /api/study/results.csv[?mode=free|study]`.
+pub async fn results_csv_route(
+    State(st): State<AppState>,
+    query: Result<Query<ResultsQuery>, QueryRejection>,
+) -> Result<Response, AppError> {
+    let Query(q) = query?;
+    let r = with_db(&st, move |db| db.results(q.mode)).await?;
+    Ok(csv_response(results_csv(&r)))
+}
+
+/// `GET /api/trials.csv`: the trials `GET /api/trials` selects (every one when no `limit` is
+/// given), oldest first, one row each.
+pub async fn trials_csv_route(
+    State(st): State<AppState>,
+    filter: Result<Query<TrialFilter>, QueryRejection>,
+) -> Result<Response, AppError> {
+    let Query(f) = filter?;
+    let mut trials = with_db(&st, move |db| db.trials(&f)).await?;
+    trials.reverse();
+    Ok(csv_response(trials_csv(&trials)))
 }

@@ -167,7 +167,7 @@ fn humans(db: &std::path::Path, scenario: &str) -> anyhow::Result<Option<String>
         return Ok(None);
     }
     let db = StudyDb::open(db)?;
-    let results = db.results()?;
+    let results = db.results(None)?;
     let human = results
         .iter()
         .filter(|r| r.scenario == scenario)

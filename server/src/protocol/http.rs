@@ -3,7 +3,10 @@
 use super::controller::Controller;
 use super::error::{check_speed, ErrorCode, ProtocolError};
 use super::frame::SessionStatus;
-use super::{DEFAULT_FRAME_HZ, MAX_BODY_BYTES, MAX_FRAME_HZ, MAX_NAME_CHARS, MAX_OPERATOR_CHARS};
+use super::{
+    DEFAULT_FRAME_HZ, HUMAN_CONTROLLER, MAX_BODY_BYTES, MAX_FRAME_HZ, MAX_NAME_CHARS,
+    MAX_OPERATOR_CHARS,
+};
 use pirate_policies::registry::AgentInfo;
 use pirate_sim::scenario::{bundled_names, Scenario};
 use serde::{Deserialize, Serialize};
@@ -108,7 +111,8 @@ impl CreateSession {
     /// Checks the values: the scenario is a bundled scenario's plain name (lowercase
     /// letters, digits, `-`, `_`: never a path), the controller a non-empty printable name,
     /// the speed within [0.1, 16], the frame rate within (0, 60], the operator non-blank,
-    /// printable and at most 64 characters. Whether the controller names a known agent is
+    /// printable and at most 64 characters, and given only when a human operates (`human`
+    /// or `human_master`: an agent's session has no operator). Whether the controller names a known agent is
     /// up to the agent registry.
     pub fn validate(&self) -> Result<(), ProtocolError> {
         let sc = &self.scenario;
@@ -148,6 +152,13 @@ impl CreateSession {
             }
         }
         if let Some(op) = &self.operator {
+            if !self.human_master && c != HUMAN_CONTROLLER {
+                return Err(ProtocolError::BadOperator(format!(
+                    "the agent `{}` drives this session, so it has no operator: leave \
+                     `operator` out (it goes with `human` or a `human_master` session)",
+                    c.escape_debug()
+                )));
+            }
             let n = op.chars().count();
             if op.trim().is_empty() || n > MAX_OPERATOR_CHARS || has_control(op) {
                 return Err(ProtocolError::BadOperator(format!(
@@ -384,14 +395,28 @@ mod tests {
                 assert_eq!(code(&req), "bad_frame_hz");
             }
         }
+        let human = CreateSession::new("bend-1d", "human");
         let name = |s: &str| CreateSession {
             operator: Some(s.to_string()),
-            ..ok.clone()
+            ..human.clone()
         };
         name(&"é".repeat(MAX_OPERATOR_CHARS)).validate().unwrap();
         for bad in ["", " ", "tab\there", &"o".repeat(MAX_OPERATOR_CHARS + 1)] {
             assert_eq!(code(&name(bad)), "bad_operator", "{bad:?}");
         }
+        let agent = CreateSession {
+            operator: Some("P07".into()),
+            ..ok.clone()
+        };
+        assert_eq!(code(&agent), "bad_operator");
+        let message = agent.validate().unwrap_err().to_string();
+        assert!(message.contains("`naive-drive`"), "{message}");
+        let master = CreateSession {
+            controller: "scripted".into(),
+            human_master: true,
+            ..agent
+        };
+        master.validate().unwrap();
     }
 
     #[test]

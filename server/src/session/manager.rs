@@ -15,6 +15,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 use std::sync::mpsc::{self, Sender};
 use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// Limits of a session manager, and the agents its sessions may run.
@@ -92,6 +93,8 @@ pub struct Session {
     pub takes_skills: bool,
     /// Its rerun recording, if the server records.
     pub recorder: Option<Recorder>,
+    /// The session's thread, joined when the session is removed.
+    thread: Mutex<Option<JoinHandle<()>>>,
 }
 
 impl Session {
@@ -276,14 +279,16 @@ impl SessionManager {
             takes_actions: driver.takes_actions(),
             takes_skills: driver.takes_skills(),
             recorder: recorder.clone(),
+            thread: Mutex::new(None),
         });
         let db = self.db.clone();
-        std::thread::Builder::new()
+        let thread = std::thread::Builder::new()
             .name(format!("session-{id}"))
             .spawn(move || runner::run(env, driver, db, recorder, shared, rx))
             .map_err(|e| {
                 invalid(ErrorCode::Internal)(format!("cannot start the session thread: {e}"))
             })?;
+        *session.thread.lock().unwrap_or_else(|e| e.into_inner()) = Some(thread);
         let mut sessions = self.sessions.lock().unwrap_or_else(|e| e.into_inner());
         if sessions.len() >= self.config.max_sessions {
             session.send(SessionCommand::Stop);
@@ -316,7 +321,10 @@ impl SessionManager {
         infos
     }
 
-    /// Ends and forgets a session; false if there is none with this id.
+    /// Ends and forgets a session; false if there is none with this id. Blocks until the
+    /// session's thread is done: an episode it was running is then recorded as aborted and
+    /// the recording file written, and the viewers get `session_ended` after its
+    /// `episode_ended`.
     pub fn remove(&self, id: &str) -> bool {
         let removed = self
             .sessions
@@ -325,11 +333,15 @@ impl SessionManager {
             .remove(id);
         match removed {
             Some(s) => {
+                s.send(SessionCommand::Stop);
+                let thread = s.thread.lock().unwrap_or_else(|e| e.into_inner()).take();
+                if let Some(Err(_)) = thread.map(JoinHandle::join) {
+                    tracing::error!(session = %id, "the session thread could not be joined");
+                }
                 let _ = s.shared.events.send(crate::protocol::ServerMessage::Event {
                     event: crate::protocol::EventKind::SessionEnded,
                     detail: "the session was deleted".into(),
                 });
-                s.send(SessionCommand::Stop);
                 tracing::info!(session = %id, "session ended");
                 true
             }

@@ -1,6 +1,7 @@
 //! One session's simulation thread: steps the environment at real time × speed, applies the
 //! commands its controller holder sends, publishes the latest frame and records each finished
-//! episode as a trial.
+//! episode as a trial. An episode still running when the session is stopped is recorded as
+//! `aborted` (when it took a step), and the recording is written to its file either way.
 //!
 //! The thread is the one owner of the session's state: it holds the [`SessionInfo`] and
 //! publishes a copy after every change; everyone else reads the published copy.
@@ -32,7 +33,7 @@ pub enum SessionCommand {
     Speed(f64),
     /// The human let go of control: stop the wheels now (joints keep their command).
     StopWheels,
-    /// End the session.
+    /// End the session: an episode still running is recorded as aborted.
     Stop,
 }
 
@@ -93,7 +94,10 @@ struct Runner {
     obs: Vec<f32>,
     paused: bool,
     seq: u64,
+    /// Operator inputs of the episode: actions that differ from the one before, skill picks.
     inputs: u32,
+    /// The operator's last action this episode (all zeros before the first).
+    last_action: Action,
     reward: f32,
     skill: Option<Skill>,
     started_ms: i64,
@@ -155,6 +159,7 @@ impl Runner {
             paused: false,
             seq: 0,
             inputs: 0,
+            last_action: [0.0; 12],
             reward: 0.0,
             skill: None,
             started_ms: now_ms(),
@@ -170,21 +175,40 @@ impl Runner {
             let cmd = if self.paused || self.ended() {
                 match commands.recv() {
                     Ok(c) => Some(c),
-                    Err(_) => return,
+                    Err(_) => return self.stop(),
                 }
             } else {
                 let wait = self.until_next_step();
                 match commands.recv_timeout(wait) {
                     Ok(c) => Some(c),
                     Err(RecvTimeoutError::Timeout) => None,
-                    Err(RecvTimeoutError::Disconnected) => return,
+                    Err(RecvTimeoutError::Disconnected) => return self.stop(),
                 }
             };
             match cmd {
-                Some(SessionCommand::Stop) => return,
+                Some(SessionCommand::Stop) => return self.stop(),
                 Some(c) => self.apply(c),
                 None => self.step(),
             }
+        }
+    }
+
+    /// The session ends: an episode that is still running and took a step is finished as
+    /// `aborted` (a trial, the recording written); otherwise the recording is written as is.
+    fn stop(&mut self) {
+        if !self.ended() && self.env.info().steps > 0 {
+            self.finish(EndReason::Aborted, None);
+        } else if let Some(r) = &self.recorder {
+            r.event("session ended");
+            Self::save(r, &self.info.id);
+        }
+    }
+
+    /// Writes the recording so far to its file.
+    fn save(r: &Recorder, id: &str) {
+        r.flush();
+        if let Err(e) = r.save() {
+            tracing::warn!(session = %id, "{e}");
         }
     }
 
@@ -208,7 +232,10 @@ impl Runner {
     fn apply(&mut self, cmd: SessionCommand) {
         match cmd {
             SessionCommand::Action(a) => {
-                self.inputs += 1;
+                if a != self.last_action {
+                    self.inputs += 1;
+                    self.last_action = a;
+                }
                 self.driver.set_action(a, Instant::now());
             }
             SessionCommand::Skill(s) => {
@@ -245,6 +272,7 @@ impl Runner {
         self.driver.reset(self.info.seed);
         self.info.status = SessionStatus::Running;
         self.inputs = 0;
+        self.last_action = [0.0; 12];
         self.reward = 0.0;
         self.skill = None;
         self.started_ms = now_ms();
@@ -332,10 +360,7 @@ impl Runner {
         self.publish();
         if let Some(r) = &self.recorder {
             r.event(&format!("episode ended: {}", trial.reason_text()));
-            r.flush();
-            if let Err(e) = r.save() {
-                tracing::warn!(session = %self.info.id, "{e}");
-            }
+            Self::save(r, &self.info.id);
         }
         let _ = self.shared.events.send(ServerMessage::EpisodeEnded {
             trial_id,

@@ -349,9 +349,10 @@ impl StudyDb {
         query().map_err(|e| self.sqlite("list trials", e))
     }
 
-    /// Every scenario's results (sorted by name), each with its controllers best first: the
-    /// highest success rate, then the longest mean distance, then by name.
-    pub fn results(&self) -> Result<Vec<ScenarioResults>, StudyError> {
+    /// Every scenario's results (sorted by name) over the trials of `mode` (all trials when
+    /// `None`), each with its controllers best first: the highest success rate, then the
+    /// longest mean distance, then by name.
+    pub fn results(&self, mode: Option<Mode>) -> Result<Vec<ScenarioResults>, StudyError> {
         let conn = self.lock();
         let query = || -> rusqlite::Result<Vec<(String, ControllerResults)>> {
             let mut select = conn.prepare_cached(
@@ -359,11 +360,12 @@ impl StudyDb {
                     AVG(success) AS success_rate, MAX(distance_m), AVG(distance_m) AS mean_distance,
                     AVG(sim_s), controller_kind
                  FROM trials
+                 WHERE (:mode IS NULL OR mode = :mode)
                  GROUP BY scenario, controller_kind, controller
                  ORDER BY scenario, success_rate DESC, mean_distance DESC, controller,
                     controller_kind",
             )?;
-            let rows = select.query_map([], |row| {
+            let rows = select.query_map(named_params! {":mode": mode.map(Sql)}, |row| {
                 Ok((
                     row.get(0)?,
                     ControllerResults {
@@ -750,7 +752,7 @@ mod tests {
     #[test]
     fn results_aggregate_each_scenario_and_controller() {
         let db = StudyDb::open_in_memory().unwrap();
-        assert_eq!(db.results().unwrap(), Vec::new());
+        assert_eq!(db.results(None).unwrap(), Vec::new());
         record_runs(
             &db,
             "eval-5-junction",
@@ -793,7 +795,7 @@ mod tests {
             &[(6.0, false, 7.0)],
         );
 
-        let results = db.results().unwrap();
+        let results = db.results(None).unwrap();
         assert_results(
             &results,
             &[
@@ -825,11 +827,61 @@ mod tests {
     }
 
     #[test]
+    fn results_of_one_mode_count_only_its_trials() {
+        let db = StudyDb::open_in_memory().unwrap();
+        let rec = |controller: &str, mode: &str, distance_m: f64| {
+            db.record(&NewTrial {
+                distance_m,
+                ..trial("s", controller, "alice", mode)
+            })
+            .unwrap();
+        };
+        rec("human", "study", 1.0);
+        rec("human", "free", 3.0);
+        rec("human", "free", 5.0);
+        rec("scripted", "free", 2.0);
+        let counts = |mode: Option<Mode>| -> Vec<(String, u32, f64)> {
+            db.results(mode).unwrap()[0]
+                .controllers
+                .iter()
+                .map(|c| (c.controller.name().to_owned(), c.trials, c.mean_distance_m))
+                .collect()
+        };
+        assert_eq!(counts(Some(Mode::Study)), [("human".to_owned(), 1, 1.0)]);
+        assert_eq!(
+            counts(Some(Mode::Free)),
+            [
+                ("human".to_owned(), 2, 4.0),
+                ("scripted".to_owned(), 1, 2.0)
+            ]
+        );
+        assert_eq!(
+            counts(None),
+            [
+                ("human".to_owned(), 3, 3.0),
+                ("scripted".to_owned(), 1, 2.0)
+            ]
+        );
+    }
+
+    #[test]
+    fn an_aborted_trial_reads_back_as_aborted() {
+        let db = StudyDb::open_in_memory().unwrap();
+        let aborted = NewTrial {
+            end_reason: EndReason::Aborted,
+            ..sample()
+        };
+        let id = db.record(&aborted).unwrap();
+        let back = db.trials(&TrialFilter::default()).unwrap();
+        assert_eq!(back, vec![Trial { id, data: aborted }]);
+    }
+
+    #[test]
     fn results_break_ties_by_controller_name() {
         let db = StudyDb::open_in_memory().unwrap();
         record_runs(&db, "s", "b", &[(1.0, true, 1.0)]);
         record_runs(&db, "s", "a", &[(1.0, true, 1.0)]);
-        let results = db.results().unwrap();
+        let results = db.results(None).unwrap();
         let names: Vec<&str> = results[0]
             .controllers
             .iter()

@@ -41,15 +41,9 @@ pub const RESULTS_CSV_HEADER: &str =
 /// and controller in the order given; lines end with CRLF, fields holding a comma, a quote or
 /// a line break are quoted, and the real numbers have three decimals.
 pub fn results_csv(results: &[ScenarioResults]) -> String {
-    let mut out = csv::WriterBuilder::new()
-        .terminator(csv::Terminator::CRLF)
-        .from_writer(Vec::new());
-    // Writing into memory cannot fail, and every field is UTF-8.
-    out.write_record(RESULTS_CSV_HEADER.split(','))
-        .expect("CSV into memory");
-    for scenario in results {
-        for c in &scenario.controllers {
-            out.write_record([
+    let rows = results.iter().flat_map(|scenario| {
+        scenario.controllers.iter().map(|c| {
+            vec![
                 scenario.scenario.clone(),
                 c.controller.kind().as_str().to_owned(),
                 c.controller.name().to_owned(),
@@ -59,16 +53,30 @@ pub fn results_csv(results: &[ScenarioResults]) -> String {
                 decimal3(c.best_distance_m),
                 decimal3(c.mean_distance_m),
                 decimal3(c.mean_sim_s),
-            ])
-            .expect("CSV into memory");
-        }
+            ]
+        })
+    });
+    csv_text(RESULTS_CSV_HEADER, rows)
+}
+
+/// CSV text (RFC 4180, CRLF line ends, fields quoted when they need it): the `header` line
+/// (comma-separated names), then `rows`.
+pub(crate) fn csv_text(header: &str, rows: impl IntoIterator<Item = Vec<String>>) -> String {
+    let mut out = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::CRLF)
+        .from_writer(Vec::new());
+    // Writing into memory cannot fail, and every field is UTF-8.
+    out.write_record(header.split(','))
+        .expect("CSV into memory");
+    for row in rows {
+        out.write_record(row).expect("CSV into memory");
     }
     let bytes = out.into_inner().expect("CSV into memory");
     String::from_utf8(bytes).expect("CSV of UTF-8 fields")
 }
 
 /// A real number with three decimals; negative zero is written as `0.000`.
-fn decimal3(x: f64) -> String {
+pub(crate) fn decimal3(x: f64) -> String {
     // Adding positive zero turns -0.0 into 0.0 and leaves every other value unchanged.
     format!("{:.3}", x + 0.0)
 }

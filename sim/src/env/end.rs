@@ -17,24 +17,28 @@ pub enum EndReason {
     Diverged,
     /// Whatever drives the environment could not act (a policy or model error).
     PolicyError,
+    /// Stopped before it ended on its own: the session was ended mid-episode.
+    Aborted,
 }
 
 impl EndReason {
     /// Every reason, in declaration order.
-    pub const ALL: [EndReason; 4] = [
+    pub const ALL: [EndReason; 5] = [
         EndReason::Success,
         EndReason::StepLimit,
         EndReason::Diverged,
         EndReason::PolicyError,
+        EndReason::Aborted,
     ];
 
-    /// The snake_case code (`success`, `step_limit`, `diverged`, `policy_error`).
+    /// The snake_case code (`success`, `step_limit`, `diverged`, `policy_error`, `aborted`).
     pub fn as_str(self) -> &'static str {
         match self {
             EndReason::Success => "success",
             EndReason::StepLimit => "step_limit",
             EndReason::Diverged => "diverged",
             EndReason::PolicyError => "policy_error",
+            EndReason::Aborted => "aborted",
         }
     }
 
@@ -77,6 +81,7 @@ mod tests {
             assert_eq!(EndReason::from_code(code), Some(r));
         }
         assert_eq!(EndReason::from_code("StepLimit"), None);
+        assert_eq!(EndReason::from_code("aborted"), Some(EndReason::Aborted));
         assert_eq!(
             EndReason::Diverged.with_detail(Some("w3 left the pipe")),
             "diverged (w3 left the pipe)"

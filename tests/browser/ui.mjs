@@ -1,8 +1,12 @@
 // Browser test of the UI in headless Chromium: an agent session's progress rises and the 3D
 // view draws it (follow, orbit, cut-away), the keyboard drives a human session, a second page
 // watches it read-only, a human master picks skills by button and key, study mode hides the 3D
-// view and records the trial, the results page lists it with its recording and the CSV, and
-// errors show the server's message. The page takes the joint ranges and the contact threshold
+// view and records the trial, ending a study episode asks first (Esc cancels) and records it as
+// an aborted trial with its recording, the results page lists them with their recordings, the
+// mode filter and both CSVs (one row per trial), errors show the server's message, and at
+// 1280×720, 1024×700 and 800×900 no panel overlaps the 3D view, the view is wide enough, the
+// page does not scroll sideways, the end-of-episode box leaves the view's toolbars free, and
+// Esc closes the end-of-episode box and the key help. The page takes the joint ranges and the contact threshold
 // from the scene message: a page whose scene is altered on the way shows and sends what the
 // altered scene says. Screenshots of every step go to the artifact directory. Any console
 // error, page error or failed request fails the test.
@@ -112,6 +116,47 @@ async function waitUntil(page, what, fn, arg, timeout = 30000) {
     await shot(page, `timeout-${what.replace(/\W+/g, "-")}`);
     throw new Error(`timed out after ${timeout / 1000} s waiting for ${what}`);
   }
+}
+
+/** Whether two rectangles share more than half a pixel each way. */
+const overlaps = (a, b) => Math.min(a.right, b.right) - Math.max(a.left, b.left) > 0.5 && Math.min(a.bottom, b.bottom) - Math.max(a.top, b.top) > 0.5;
+
+/**
+ * At the current window size: no panel, tab bar or top bar overlaps the 3D view, the view is at
+ * least 400 px wide (and half the window from 1024 px up), the page does not scroll sideways,
+ * and the end-of-episode box, when shown, leaves the view's toolbars free.
+ */
+async function checkLayout(page, width, height) {
+  const m = await page.evaluate(() => {
+    const rect = (e) => {
+      const r = e.getBoundingClientRect();
+      return { left: r.left, right: r.right, top: r.top, bottom: r.bottom, width: r.width, height: r.height };
+    };
+    const shown = (e) => e.getClientRects().length > 0;
+    const panels = [...document.querySelectorAll(".topbar, .sidebar, .panel-tabs")].filter(shown).map((e) => ({ name: e.className, ...rect(e) }));
+    const box = document.getElementById("trial-result");
+    return {
+      view: rect(document.getElementById("view3d")),
+      panels,
+      inner: window.innerWidth,
+      scroll: Math.max(document.documentElement.scrollWidth, document.body.scrollWidth),
+      box: shown(box) ? rect(box) : null,
+      bars: ["view-toolbar", "bottom-bar"].map((id) => ({ name: id, ...rect(document.getElementById(id)) })),
+    };
+  });
+  const where = `at ${width}×${height}`;
+  for (const p of m.panels) {
+    if (overlaps(p, m.view)) throw new Error(`${where} ${p.name} overlaps the 3D view: ${JSON.stringify(p)} ${JSON.stringify(m.view)}`);
+    if (p.name.startsWith("sidebar") && p.height < 150) throw new Error(`${where} ${p.name} is ${p.height} px high`);
+  }
+  const least = Math.min(width, Math.max(400, width >= 1024 ? width / 2 : 0));
+  if (m.view.width < least || m.view.right > m.inner + 0.5) throw new Error(`${where} the 3D view is ${m.view.width} px wide (at least ${least}) ending at ${m.view.right}`);
+  if (m.scroll > m.inner) throw new Error(`${where} the page is ${m.scroll} px wide: it scrolls sideways`);
+  if (!m.box) throw new Error(`${where} the end-of-episode box is not shown`);
+  for (const bar of m.bars) {
+    if (overlaps(bar, m.box)) throw new Error(`${where} the end-of-episode box covers ${bar.name}`);
+  }
+  log(`${where}: view ${m.view.width.toFixed(0)}×${m.view.height.toFixed(0)} px, panels ${m.panels.map((p) => `${p.name} ${p.width.toFixed(0)}×${p.height.toFixed(0)}`).join(", ")}`);
 }
 
 async function startSession(page, { scenario, controller, speed, mode = "free", operator = "" }) {
@@ -283,13 +328,16 @@ try {
   await shot(page, "human-master");
   await endSession(page);
 
-  // 6. Study mode: the 3D view is hidden, the depth image shown; the trial is recorded.
+  // 6. Study mode: the 3D view is hidden, the depth image shown; the trial is recorded. An
+  //    agent drives alone: the form asks no operator's name for it.
+  await page.selectOption("#controller", "agent:scripted");
+  await page.selectOption("#mode", "study");
+  if (await page.locator("#operator").isVisible()) throw new Error("the form asks an operator's name for an agent");
   const studyId = await startSession(page, {
     scenario: "straight-2m",
     controller: "agent:scripted",
     speed: 8,
     mode: "study",
-    operator: "browser-test",
   });
   log(`study session ${studyId}`);
   if (await page.locator("#view3d").isVisible()) throw new Error("study mode shows the 3D view");
@@ -302,6 +350,40 @@ try {
   log(`study: ${trialText.replace(/\s+/g, " ")}`);
   await shot(page, "study-trial-recorded");
 
+  // 6b. A human's study episode ended midway: End asks first (Esc and Cancel keep the
+  //     session), then the episode is recorded as aborted.
+  const abortId = await startSession(page, {
+    scenario: "straight-2m",
+    controller: "human",
+    speed: 1,
+    mode: "study",
+    operator: "browser-test",
+  });
+  log(`study session to abort ${abortId}`);
+  await waitUntil(page, "control of the study session", () => document.getElementById("role").textContent === "in control");
+  await page.locator("body").click({ position: { x: 700, y: 500 } });
+  await page.keyboard.down("KeyW");
+  await waitUntil(page, "20 steps of the study episode", () => parseInt(document.getElementById("steps").textContent, 10) > 20, null, 15000);
+  await page.keyboard.up("KeyW");
+  await page.click("#end");
+  await page.locator("#confirm").waitFor({ state: "visible", timeout: 5000 });
+  const question = await page.locator("#confirm").innerText();
+  if (!question.includes("aborted")) throw new Error(`the confirmation does not say the trial is recorded as aborted: ${question}`);
+  await shot(page, "study-end-confirm");
+  await page.keyboard.press("Escape");
+  await page.locator("#confirm").waitFor({ state: "hidden", timeout: 5000 });
+  await page.click("#leave");
+  await page.locator("#confirm").waitFor({ state: "visible", timeout: 5000 });
+  await page.click("#confirm-cancel");
+  await page.locator("#confirm").waitFor({ state: "hidden", timeout: 5000 });
+  await page.waitForTimeout(300);
+  if ((await page.locator("#session-id").textContent()) !== abortId || (await page.locator("#conn").textContent()) === "no session") {
+    throw new Error("cancelling End or Leave left the study session");
+  }
+  await page.click("#end");
+  await page.click("#confirm-ok");
+  await waitUntil(page, "the aborted session to end", () => document.getElementById("conn").textContent === "no session");
+
   // 7. The results page lists the trial, with the CSV, the plot and the recording link.
   await page.goto(`${base}/results.html`);
   await waitUntil(page, "the results table", () => document.querySelectorAll(".results-table tr").length > 1);
@@ -310,7 +392,18 @@ try {
   const trialRow = page.locator(`#trials tr[data-session="${studyId}"]`);
   await trialRow.waitFor({ timeout: 10000 });
   const trialCells = await trialRow.innerText();
-  if (!trialCells.includes("browser-test")) throw new Error(`the trial row lacks the operator: ${trialCells}`);
+  if (!trialCells.includes("study")) throw new Error(`the trial row lacks its mode: ${trialCells}`);
+  const abortedRow = page.locator(`#trials tr[data-session="${abortId}"]`);
+  await abortedRow.waitFor({ timeout: 10000 });
+  const abortedCells = await abortedRow.innerText();
+  if (!abortedCells.includes("aborted") || !abortedCells.includes("browser-test")) {
+    throw new Error(`the aborted trial's row: ${abortedCells}`);
+  }
+  const abortedRrd = await abortedRow.locator("a.recording").getAttribute("href");
+  const abortedResponse = await page.request.get(`${base}${abortedRrd}`);
+  const abortedBytes = abortedResponse.ok() ? await abortedResponse.body() : Buffer.alloc(0);
+  if (abortedBytes.subarray(0, 4).toString() !== "RRF2") throw new Error(`the aborted trial's recording ${abortedRrd}: HTTP ${abortedResponse.status()}`);
+  log(`aborted trial: ${abortedCells.replace(/\s+/g, " ")}; recording ${abortedBytes.length} bytes`);
   const rrd = await trialRow.locator("a.recording").getAttribute("href");
   const rrdResponse = await page.request.get(`${base}${rrd}`);
   if (!rrdResponse.ok()) throw new Error(`recording ${rrd}: HTTP ${rrdResponse.status()}`);
@@ -322,6 +415,30 @@ try {
   await assertDrawn(page, '[data-scenario="straight-2m"] .plot', "distance plot", 3);
   await shot(page, "results");
 
+  // 7b. The mode filter: study trials only (the agent's and the aborted one on straight-2m),
+  //     then free ones only (eval-5-junction's agent, straight-2m's humans); the per-trial CSV
+  //     has one row per trial the filter selects.
+  const scripted = '[data-scenario="straight-2m"] tr[data-controller="agent:scripted"]';
+  for (const [mode, junction, straightScripted] of [["study", 0, 1], ["free", 1, 0]]) {
+    await page.selectOption("#filter-mode", mode);
+    await waitUntil(page, `the ${mode} results`, ([m, j, s, sel]) =>
+      document.querySelectorAll('[data-scenario="eval-5-junction"]').length === j &&
+      document.querySelectorAll(sel).length === s &&
+      document.querySelectorAll("#trials tr[data-trial]").length > 0 &&
+      [...document.querySelectorAll("#trials tr[data-trial]")].every((r) => r.cells[5].textContent === m),
+    [mode, junction, straightScripted, scripted], 10000);
+    const trialsHref = await page.locator("#trials-csv").getAttribute("href");
+    const summaryHref = await page.locator("#csv").getAttribute("href");
+    if (!trialsHref.includes(`mode=${mode}`) || !summaryHref.includes(`mode=${mode}`)) throw new Error(`the CSV links ignore the mode: ${trialsHref} ${summaryHref}`);
+    const rows = (await (await page.request.get(`${base}${trialsHref}`)).text()).trim().split("\r\n");
+    const listed = await (await page.request.get(`${base}/api/trials?mode=${mode}&limit=1000`)).json();
+    if (!rows[0].startsWith("id,session_id,") || rows.length - 1 !== listed.length || listed.length === 0) {
+      throw new Error(`the ${mode} trials CSV has ${rows.length - 1} rows for ${listed.length} trials`);
+    }
+    log(`mode ${mode}: ${listed.length} trials, as many CSV rows`);
+  }
+  await shot(page, "results-free-only");
+
   // 8. Errors are shown: the server's message for a missing session, the form's own check.
   expectedFailure = "/api/sessions/no-such-session";
   await page.goto(`${base}/#session=no-such-session&role=watch`);
@@ -330,6 +447,34 @@ try {
   await page.click("#start");
   await waitUntil(page, "the missing operator message", () => document.getElementById("toasts").textContent.includes("needs the operator's name"));
   await shot(page, "errors-shown");
+
+  // 9. Layouts: a finished free episode in the 3D view, at three window sizes.
+  expectedFailure = null;
+  await page.goto(`${base}/`);
+  await waitUntil(page, "the scenario list", () => document.querySelectorAll("#scenario option").length > 3);
+  await startSession(page, { scenario: "straight-2m", controller: "agent:naive-drive", speed: 16 });
+  await waitUntil(page, "the end-of-episode box", () => /Recorded as trial #\d+/.test(document.getElementById("trial-result").textContent), null, 30000);
+  for (const [width, height] of [[1280, 720], [1024, 700], [800, 900]]) {
+    await page.setViewportSize({ width, height });
+    await page.waitForTimeout(400);
+    await checkLayout(page, width, height);
+    await shot(page, `layout-${width}x${height}`);
+  }
+  await page.click('#panel-tabs button[data-tab="right"]');
+  if (!(await page.locator("#joints-card").isVisible()) || (await page.locator("#new-session").isVisible())) {
+    throw new Error("the Sensors tab does not show the sensor panels in place of the session's");
+  }
+  await checkLayout(page, 800, 900);
+  await shot(page, "layout-800x900-sensors");
+  await page.keyboard.press("Escape");
+  await page.locator("#trial-result").waitFor({ state: "hidden", timeout: 5000 });
+  await page.keyboard.press("KeyH");
+  await page.locator("#help").waitFor({ state: "visible", timeout: 5000 });
+  await page.keyboard.press("Escape");
+  await page.locator("#help").waitFor({ state: "hidden", timeout: 5000 });
+  log("Esc closed the end-of-episode box and the key help");
+  await page.click('#panel-tabs button[data-tab="left"]');
+  await endSession(page);
 } catch (e) {
   failed = e;
   try {

@@ -61,7 +61,7 @@ export const api = {
   command: (id, command) => request("POST", `/api/sessions/${encodeURIComponent(id)}/${command}`),
   remove: (id) => request("DELETE", `/api/sessions/${encodeURIComponent(id)}`),
   trials: (query = {}) => request("GET", `/api/trials?${new URLSearchParams(query)}`),
-  results: () => request("GET", "/api/study/results"),
+  results: (mode = "") => request("GET", mode ? `/api/study/results?${new URLSearchParams({ mode })}` : "/api/study/results"),
 };
 
 /** The WebSocket URL of a session, with the token when there is one. */

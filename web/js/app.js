@@ -8,7 +8,10 @@
 //   teleopcard.js   the Teleoperation card, skill choices, sending the action at 20 Hz
 //   study.js        the trial recorded after each episode
 //   help.js         the key help dialog
+//   dialogs.js      the in-page confirmation and Esc closing the open dialog
 //   viewcontrols.js the camera and pipe-look buttons
+//
+// Below 1024 px the side panels sit under the 3D view behind two tabs, switched here.
 
 import { $ } from "./dom.js";
 import { CurrentSession } from "./current.js";
@@ -63,6 +66,13 @@ const trials = new TrialBox(current);
 const sessions = new SessionList(current);
 const card = new TeleopCard(teleop, current, panels);
 const form = new NewSessionForm((info) => current.attach(info, "drive"));
+
+/** Shows the side panel of the tab `button` (narrow layouts), marking the tab. */
+function showTab(button) {
+  document.body.classList.toggle("tab-right", button.dataset.tab === "right");
+  for (const b of $("panel-tabs").children) b.classList.toggle("on", b === button);
+}
+for (const b of $("panel-tabs").children) b.addEventListener("click", () => showTab(b));
 
 setupHelp();
 current.render();

@@ -2,10 +2,12 @@
 // session's info, its WebSocket, this page's role (`drive` or `watch`) and the latest frame.
 // Attaching (from a start, the session list or the page's #session= hash) and leaving; the
 // scene and frames to the 3D view and the panels; the server's events; the session card's
-// buttons (pause/resume, step, reset, take or release control, leave, end, the live speed);
-// the badges at the top, the study mode's hidden view and the HUD.
+// buttons (pause/resume, step, reset, take or release control, leave, end, the live speed),
+// End and Leave asking first while this page drives a study episode; the badges at the top,
+// the study mode's hidden view and the HUD.
 
 import { api, showError, toast } from "./api.js";
+import { confirmDialog } from "./dialogs.js";
 import { $ } from "./dom.js";
 import { formatSeconds } from "./panels.js";
 import { SessionSocket } from "./session.js";
@@ -197,10 +199,46 @@ export class CurrentSession {
     this.command(this.frame.status === "paused" ? "resume" : "pause");
   }
 
-  /** Deletes the session on the server (its trials and recording stay). */
+  /** Whether this page drives a study episode that has not ended (End and Leave ask first). */
+  inStudyEpisode() {
+    const status = this.frame ? this.frame.status : this.info ? this.info.status : null;
+    return !!(this.info && this.info.mode === "study" && this.role === "drive" && status && status !== "ended");
+  }
+
+  /**
+   * Whether to go on: true outside a running study episode, else whether the operator
+   * confirms `dialog` (see `confirmDialog`) while this page stays on the same session.
+   */
+  async confirmInStudy(dialog) {
+    const info = this.info;
+    if (!this.inStudyEpisode()) return true;
+    return (await confirmDialog(dialog)) && this.info === info;
+  }
+
+  /** Leaves the session; in a running study episode only after the operator confirms. */
+  async leave() {
+    if (!this.info) return;
+    const ok = await this.confirmInStudy({
+      title: "Leave the study trial?",
+      text: "The session keeps running on the server without you: the robot's wheels stop, and the episode is recorded when it ends (or as aborted when the session is ended).",
+      confirm: "Leave",
+    });
+    if (ok) this.detach();
+  }
+
+  /**
+   * Deletes the session on the server (its trials and recording stay). In a running study
+   * episode only after the operator confirms: the server records the episode as aborted.
+   */
   async end() {
     const info = this.info;
     if (!info) return;
+    const ok = await this.confirmInStudy({
+      title: "End the study trial?",
+      text: "The episode so far is recorded as an aborted trial, with its recording, and the session ends.",
+      confirm: "End and record as aborted",
+    });
+    if (!ok) return;
     const socket = this.socket;
     if (socket) socket.expectClose();
     try {
@@ -233,7 +271,7 @@ export class CurrentSession {
     $("pause").addEventListener("click", () => this.togglePause());
     $("step").addEventListener("click", () => this.command("step"));
     $("reset").addEventListener("click", () => this.command("reset"));
-    $("leave").addEventListener("click", () => this.detach());
+    $("leave").addEventListener("click", () => this.leave());
     $("end").addEventListener("click", () => this.end());
     $("control-btn").addEventListener("click", () => this.toggleControl());
     $("live-speed").addEventListener("change", () => this.setSpeed(Number($("live-speed").value)));

@@ -1,5 +1,7 @@
-// The key help dialog ("? Help" or H): the keyboard and gamepad tables from teleop.js.
+// The key help dialog ("? Help" or H; Esc closes it): the keyboard and gamepad tables from
+// teleop.js.
 
+import { onEscape } from "./dialogs.js";
 import { $ } from "./dom.js";
 import { KEY_HELP, PAD_HELP } from "./teleop.js";
 
@@ -29,8 +31,13 @@ export function toggleHelp() {
   showHelp($("help").classList.contains("hidden"));
 }
 
-/** Fills the help's tables and wires its buttons; a click beside the dialog closes it. */
+/** Fills the help's tables and wires its buttons; a click beside the dialog or Esc closes it. */
 export function setupHelp() {
+  onEscape(() => {
+    if ($("help").classList.contains("hidden")) return false;
+    showHelp(false);
+    return true;
+  });
   rows($("help-keys"), "Keyboard", KEY_HELP);
   rows($("help-pad"), "Gamepad", PAD_HELP);
   $("help-btn").addEventListener("click", () => showHelp(true));

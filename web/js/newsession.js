@@ -65,7 +65,8 @@ export class NewSessionForm {
             ? agent.description
             : "";
     const study = $("mode").value === "study";
-    $("operator-row").classList.toggle("hidden", !study);
+    // An agent drives alone: its session has no operator (the server refuses one).
+    $("operator-row").classList.toggle("hidden", !study || kind === "agent");
     $("study-note").classList.toggle("hidden", !study);
   }
 
@@ -81,9 +82,9 @@ export class NewSessionForm {
     };
     const seed = $("seed").value.trim();
     if (seed !== "") body.seed = Number(seed);
-    const operator = $("operator").value.trim();
+    const operator = kind === "agent" ? "" : $("operator").value.trim();
     if (operator) body.operator = operator;
-    if (body.mode === "study" && !operator) {
+    if (body.mode === "study" && kind !== "agent" && !operator) {
       toast("A study trial needs the operator's name.", "error", "Study");
       $("operator").focus();
       return;

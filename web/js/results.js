@@ -1,5 +1,6 @@
 // The results page: the study summary per scenario (GET /api/study/results) as a table and a
-// plot of distance per controller, the CSV download, and the trials with their recordings.
+// plot of distance per controller, the summary and per-trial CSV downloads, and the trials
+// with their recordings; the mode control picks free, study or both for all of them.
 
 import { api, showError } from "./api.js";
 import { controllerKey, controllerLabel as label, endReasonLabel, isHuman } from "./vocab.js";
@@ -90,10 +91,21 @@ function plot(scenario) {
   return s;
 }
 
+/** The mode chosen (`free`, `study`), or "" for both. */
+const chosenMode = () => $("filter-mode").value;
+
+/** `path` with `?mode=` when one mode is chosen. */
+function withMode(path) {
+  const mode = chosenMode();
+  return mode ? `${path}?${new URLSearchParams({ mode })}` : path;
+}
+
 async function loadResults() {
+  $("csv").href = withMode("/api/study/results.csv");
+  $("trials-csv").href = withMode("/api/trials.csv");
   let results;
   try {
-    results = await api.results();
+    results = await api.results(chosenMode());
   } catch (e) {
     showError(e, "Cannot load the results");
     $("scenarios").replaceChildren(el("p", { class: "empty" }, "The results could not be loaded."));
@@ -118,7 +130,7 @@ async function loadResults() {
 
 async function loadTrials() {
   const query = { limit: 200 };
-  const mode = $("filter-mode").value;
+  const mode = chosenMode();
   const operator = $("filter-operator").value.trim();
   if (mode) query.mode = mode;
   if (operator) query.operator = operator;
@@ -175,6 +187,6 @@ function load() {
 }
 
 $("refresh").addEventListener("click", load);
-$("filter-mode").addEventListener("change", loadTrials);
+$("filter-mode").addEventListener("change", load);
 $("filter-operator").addEventListener("change", loadTrials);
 load();

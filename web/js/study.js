@@ -1,8 +1,9 @@
 // After each episode: the box over the view with the trial the server recorded for it (the
 // study's result for a study trial), with "Next episode" for the driver and a link to the
-// results page.
+// results page; Close or Esc hides it.
 
 import { api, showError } from "./api.js";
+import { onEscape } from "./dialogs.js";
 import { $, button, escapeHtml } from "./dom.js";
 import { endReasonLabel } from "./vocab.js";
 
@@ -10,6 +11,11 @@ export class TrialBox {
   /** The box for the episodes of `current` (a CurrentSession). */
   constructor(current) {
     this.current = current;
+    onEscape(() => {
+      if ($("trial-result").classList.contains("hidden")) return false;
+      this.hide();
+      return true;
+    });
   }
 
   /** Hides the box. */
@@ -48,7 +54,7 @@ export class TrialBox {
     row.className = "button-row";
     if (current.role === "drive") row.append(button("Next episode", () => current.command("reset")));
     const results = button("Results", () => (location.href = "results.html"));
-    row.append(results, button("Close", () => this.hide()));
+    row.append(results, button("Close", () => this.hide(), "Esc"));
     box.append(row);
   }
 }

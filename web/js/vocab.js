@@ -25,6 +25,7 @@ const REASONS = {
   step_limit: "step limit",
   diverged: "diverged",
   policy_error: "policy error",
+  aborted: "aborted",
 };
 
 /** An end reason for people: `step limit`, `diverged (body w3 left the pipe)`. */

@@ -399,6 +399,10 @@ try {
   if (!abortedCells.includes("aborted") || !abortedCells.includes("browser-test")) {
     throw new Error(`the aborted trial's row: ${abortedCells}`);
   }
+  const reasons = await page.$$eval("#trials td.failure", (cells) => cells.map((c) => c.textContent));
+  if (reasons.length === 0 || reasons.some((r) => !/^[a-z_]+( \(.+\))?$/.test(r))) {
+    throw new Error(`end reasons not in the server's snake_case codes: ${JSON.stringify(reasons)}`);
+  }
   const abortedRrd = await abortedRow.locator("a.recording").getAttribute("href");
   const abortedResponse = await page.request.get(`${base}${abortedRrd}`);
   const abortedBytes = abortedResponse.ok() ? await abortedResponse.body() : Buffer.alloc(0);

@@ -1,6 +1,6 @@
-// The server's typed vocabulary as people read it: controllers ({kind, agent}) and end
-// reasons (snake_case codes with a detail). The data keeps the server's spelling; only the
-// labels here are for display.
+// The server's typed vocabulary as people read it: controllers ({kind, agent}) as labels, and
+// end reasons in the server's own snake_case codes (the same words as the trials and the CSV)
+// with their detail.
 
 /** Whether a human drives (alone or as the master of an agent's skills). */
 export const isHuman = (controller) => controller.kind === "human" || controller.kind === "human_master";
@@ -20,17 +20,11 @@ export function controllerLabel(controller) {
 /** The key a controller is told apart by (kind and agent). */
 export const controllerKey = (controller) => `${controller.kind}:${controller.agent || ""}`;
 
-const REASONS = {
-  success: "success",
-  step_limit: "step limit",
-  diverged: "diverged",
-  policy_error: "policy error",
-  aborted: "aborted",
-};
-
-/** An end reason for people: `step limit`, `diverged (body w3 left the pipe)`. */
+/**
+ * An end reason as the server spells it everywhere (frames, trials, CSV): the snake_case code,
+ * with its detail: `step_limit`, `aborted`, `diverged (body w3 left the pipe)`.
+ */
 export function endReasonLabel(reason, detail) {
   if (!reason) return "—";
-  const text = REASONS[reason] || reason;
-  return detail ? `${text} (${detail})` : text;
+  return detail ? `${reason} (${detail})` : reason;
 }

@@ -165,9 +165,13 @@ async function startSession(page, { scenario, controller, speed, mode = "free", 
   await page.selectOption("#mode", mode);
   await page.selectOption("#speed", String(speed));
   if (operator) await page.fill("#operator", operator);
+  // A session still shown from before must not pass for the new one.
+  const before = await page.evaluate(() => document.getElementById("session-id").textContent);
   await page.click("#start");
-  await waitUntil(page, "the session's first frame", () =>
-    document.getElementById("session-id").textContent !== "" && document.getElementById("steps").textContent !== "—");
+  await waitUntil(page, "the new session's first frame", (prev) => {
+    const id = document.getElementById("session-id").textContent;
+    return id !== "" && id !== prev && document.getElementById("steps").textContent !== "—";
+  }, before);
   return page.evaluate(() => document.getElementById("session-id").textContent);
 }
 

@@ -84,7 +84,7 @@ async fn view(socket: WebSocket, session: Arc<Session>, viewer: u64, authorized:
                 _ = tick.tick() => {
                     let latest = frames.borrow_and_update().clone();
                     if let Some(frame) = latest {
-                        if sink.send(Message::Text(frame.as_ref().into())).await.is_err() {
+                        if sink.send(Message::Text(frame.text().into())).await.is_err() {
                             return;
                         }
                     }

@@ -37,13 +37,26 @@ pub enum SessionCommand {
     Stop,
 }
 
+/// A published frame, serialised to JSON by the first viewer that sends it and shared by
+/// the others: a session nobody watches serialises nothing.
+pub struct PublishedFrame {
+    message: ServerMessage,
+    text: std::sync::OnceLock<String>,
+}
+
+impl PublishedFrame {
+    /// The frame's JSON text.
+    pub fn text(&self) -> &str {
+        self.text.get_or_init(|| self.message.to_json())
+    }
+}
+
 /// State the session thread shares with the HTTP and WebSocket handlers.
 pub struct Shared {
     /// The session's summary as the thread last published it.
     info: watch::Sender<SessionInfo>,
-    /// The latest frame as its JSON text, serialised once for every viewer: viewers read it
-    /// at their own rate and never queue frames.
-    pub frames: watch::Sender<Option<Arc<str>>>,
+    /// The latest frame: viewers read it at their own rate and never queue frames.
+    pub frames: watch::Sender<Option<Arc<PublishedFrame>>>,
     /// Events for every viewer (episode ended, session error).
     pub events: broadcast::Sender<ServerMessage>,
     /// The scene of the current episode.
@@ -406,7 +419,11 @@ impl Runner {
         self.info.sim_time_s = episode.sim_time_s;
         self.info.progress_m = episode.progress_m;
         self.shared.info.send_replace(self.info.clone());
-        let text = ServerMessage::Frame(frame).to_json();
-        self.shared.frames.send_replace(Some(text.into()));
+        self.shared
+            .frames
+            .send_replace(Some(Arc::new(PublishedFrame {
+                message: ServerMessage::Frame(frame),
+                text: std::sync::OnceLock::new(),
+            })));
     }
 }

@@ -139,6 +139,11 @@ impl PipeEnv {
         self.expert = Some(expert);
         self
     }
+
+    /// The robot's environment of the running episode (its world, camera and configuration).
+    pub fn env(&self) -> &Env {
+        self.pipes.env()
+    }
 }
 
 impl Environment for PipeEnv {
@@ -210,6 +215,11 @@ impl MasterEnv {
     pub fn with_expert(mut self, expert: Box<dyn Master>) -> Self {
         self.expert = Some(expert);
         self
+    }
+
+    /// The robot's environment of the running episode (its world, camera and configuration).
+    pub fn env(&self) -> &Env {
+        self.pipes.env()
     }
 }
 

@@ -1,0 +1,55 @@
+"""The Gymnasium spaces of the PIRATE environments (``docs/observation.md``).
+
+The observation is the flat float32 vector the Rust environment returns and the ONNX
+contract's input ``obs`` takes (``policies/ONNX.md``): the 90 kinematic values, then, for
+the visual state set, the depth image row-major. Its bounds are per block: the previous
+action in [-1, 1], the depth image in [0, 1], everything else unbounded. (A flat Box and not
+a ``Dict``, so that a policy trained on it is exported as is.) Use
+:func:`split_observation` to get the kinematic part and the depth image as an image.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+
+from . import _native
+
+#: Length of the kinematic state set.
+KINEMATIC_LEN = sum(length for name, length, _, _ in _native.observation_blocks("kinematic", 0))
+
+#: The actuators in action order.
+ACTUATORS: tuple[str, ...] = tuple(_native.actuator_names())
+
+#: The skills in the master's action order.
+SKILLS: tuple[str, ...] = tuple(_native.skill_names())
+
+
+def observation_space(state_set: str, depth_size: tuple[int, int]) -> spaces.Box:
+    """The observation space of ``state_set`` with a ``(width, height)`` depth image."""
+    width, height = depth_size
+    low: list[np.ndarray] = []
+    high: list[np.ndarray] = []
+    for _, length, lo, hi in _native.observation_blocks(state_set, width * height):
+        low.append(np.full(length, lo, dtype=np.float32))
+        high.append(np.full(length, hi, dtype=np.float32))
+    return spaces.Box(np.concatenate(low), np.concatenate(high), dtype=np.float32)
+
+
+def action_space(is_master: bool) -> spaces.Space:
+    """12 set-points in [-1, 1] (``w1..w6, J1..J6``), or a master's ``Discrete(3)``."""
+    if is_master:
+        return spaces.Discrete(len(SKILLS))
+    return spaces.Box(-1.0, 1.0, shape=(len(ACTUATORS),), dtype=np.float32)
+
+
+def split_observation(
+    obs: np.ndarray, depth_size: tuple[int, int]
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The kinematic values and the ``(height, width)`` depth image (``None`` if kinematic)
+    of one observation, or of a batch along its first axis."""
+    width, height = depth_size
+    kinematic = obs[..., :KINEMATIC_LEN]
+    if obs.shape[-1] == KINEMATIC_LEN:
+        return kinematic, None
+    return kinematic, obs[..., KINEMATIC_LEN:].reshape(*obs.shape[:-1], height, width)

@@ -1,10 +1,12 @@
 //! Marks the tests whose tools this machine lacks, so they show as ignored, with the reason,
 //! in the test summary instead of passing without checking anything: `no_browser` (chromium,
-//! node or npm missing), `no_rerun` (the rerun CLI), `no_font` (the plots' DejaVu font). With
-//! `PIRATE_REQUIRE_BROWSER`, `PIRATE_REQUIRE_RERUN` or `PIRATE_REQUIRE_FONT` set (as in CI) the
-//! mark is never set, so the test runs and fails clearly if the tool is missing. The probe
-//! runs again when a tool appears or goes (its file, or the `PATH` directories it was looked
-//! for in) or one of those variables changes.
+//! node or npm missing), `no_rerun` (the rerun CLI), `no_font` (the plots' DejaVu font),
+//! `no_python` (Python 3, `pirate_hrl` or a package of its test suite). With
+//! `PIRATE_REQUIRE_BROWSER`, `PIRATE_REQUIRE_RERUN`, `PIRATE_REQUIRE_FONT` or
+//! `PIRATE_REQUIRE_PYTHON` set (as in CI) the mark is never set, so the test runs and fails
+//! clearly if the tool is missing. The probe runs again when a tool appears or goes (its
+//! file, or the `PATH` directories it was looked for in; a Python module's file, or on every
+//! build while one is missing) or one of those variables changes.
 
 #[path = "src/probe.rs"]
 mod probe;
@@ -44,6 +46,8 @@ fn main() {
         probe::REQUIRE_BROWSER,
         probe::REQUIRE_RERUN,
         probe::REQUIRE_FONT,
+        probe::REQUIRE_PYTHON,
+        probe::PYTHON,
     ] {
         println!("cargo::rerun-if-env-changed={var}");
     }
@@ -77,4 +81,28 @@ fn main() {
             .for_each(watch),
     }
     mark("no_font", font.is_some(), probe::REQUIRE_FONT);
+    mark("no_python", python_ready(), probe::REQUIRE_PYTHON);
+}
+
+/// Whether Python and every module of the Python suite are there; watches their files, or,
+/// while any is missing, a path that never exists (so the probe reruns on every build).
+fn python_ready() -> bool {
+    let python = probe::python();
+    let modules = python.as_deref().and_then(probe::python_modules);
+    if !watched(python) {
+        return false;
+    }
+    match modules {
+        Some(found) if found.iter().all(Option::is_some) => {
+            found.iter().flatten().for_each(|p| watch(p));
+            true
+        }
+        _ => {
+            watch(Path::new(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/target/python-probe-pending"
+            )));
+            false
+        }
+    }
 }

@@ -82,7 +82,9 @@ def make_master(
     return MasterEnv(skills, state_set, seed=seed, **options)
 
 
-def make_vec(num_envs: int, kind: str = "flat", *, threads: int | None = None, **options: Any) -> PirateVectorEnv:
+def make_vec(
+    num_envs: int, kind: str = "flat", *, threads: int | None = None, **options: Any
+) -> PirateVectorEnv:
     """``num_envs`` envs of ``kind`` on ``threads`` Rust threads; see :class:`PirateVectorEnv`."""
     return PirateVectorEnv(num_envs, kind, threads=threads, **options)
 

@@ -36,7 +36,7 @@ def _skills(skills: Skills) -> str | dict[str, str]:
     if isinstance(skills, Mapping):
         return {str(k): _source(v, f"skills[{k!r}]") for k, v in skills.items()}
     if isinstance(skills, Sequence) and len(skills) == len(names):
-        return {n: _source(v, f"skills[{i}]") for i, (n, v) in enumerate(zip(names, skills))}
+        return {n: _source(v, f"skills[{i}]") for i, (n, v) in enumerate(zip(names, skills, strict=True))}
     raise ValueError(
         f"skills must be 'scripted', a card, a mapping of {', '.join(names)} to sources, "
         f"or a sequence of three sources; got {skills!r}"

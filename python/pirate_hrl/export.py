@@ -11,7 +11,6 @@ state-independent ``log_std`` expanded to the batch.
 
 from __future__ import annotations
 
-import copy
 import json
 import os
 import warnings
@@ -86,7 +85,9 @@ def build_card(name: str, card: Mapping[str, Any]) -> dict[str, Any]:
         pixels = width * height
     obs_len = KINEMATIC_LEN + pixels
     if _int(card.get("obs_len", obs_len), "obs_len") != obs_len:
-        raise ValueError(f"card field `obs_len` is {card['obs_len']}, the {state_set} state set gives {obs_len}")
+        raise ValueError(
+            f"card field `obs_len` is {card['obs_len']}, the {state_set} state set gives {obs_len}"
+        )
     out["obs_len"] = obs_len
     if depth is not None:
         if state_set != "visual":
@@ -110,7 +111,9 @@ def _training(training: Any) -> dict[str, Any]:
         raise ValueError(f"card field `training` must be an object with {', '.join(TRAINING_FIELDS)}")
     fields = sorted(set(training) ^ set(TRAINING_FIELDS))
     if fields:
-        raise ValueError(f"card field `training` must have exactly {', '.join(TRAINING_FIELDS)}; check {fields}")
+        raise ValueError(
+            f"card field `training` must have exactly {', '.join(TRAINING_FIELDS)}; check {fields}"
+        )
     command, config = training["command"], training["config"]
     if not isinstance(command, str) or not command.strip():
         raise ValueError("card field `training.command` must be a non-empty string")
@@ -129,8 +132,10 @@ def _module(policy: Any, role: str) -> Any:
     sb3 = getattr(policy, "policy", policy)
     if not all(hasattr(sb3, a) for a in ("mlp_extractor", "action_net", "pi_features_extractor")):
         if not isinstance(policy, torch.nn.Module):
-            raise ValueError(f"cannot export {type(policy).__name__}: give a torch.nn.Module or an SB3 policy")
-        return copy.deepcopy(policy).cpu().eval()
+            raise ValueError(
+                f"cannot export {type(policy).__name__}: give a torch.nn.Module or an SB3 policy"
+            )
+        return policy
 
     class Sb3Actor(torch.nn.Module):
         """An SB3 actor-critic policy's actor: obs → (mean, log_std) or logits."""
@@ -147,8 +152,31 @@ def _module(policy: Any, role: str) -> Any:
             return out, self.inner.log_std.expand_as(out)
 
     if role != "master" and not hasattr(sb3, "log_std"):
-        raise ValueError("this SB3 policy has no Gaussian log_std: a flat or skill card needs a Box action space")
-    return Sb3Actor(copy.deepcopy(sb3).cpu()).eval()
+        raise ValueError(
+            "this SB3 policy has no Gaussian log_std: a flat or skill card needs a Box action space"
+        )
+    return Sb3Actor(sb3)
+
+
+def _declare_output_widths(onnx_path: Path, widths: dict[str, int]) -> None:
+    """Declares each output ``[batch, width]``: the exporter leaves a width symbolic when it
+    comes from a runtime shape (e.g. ``log_std.expand(batch, 12)``), and the contract wants the
+    number. (The loader then checks the graph really computes that shape.)"""
+    import onnx
+
+    model = onnx.load(str(onnx_path))
+    for output in model.graph.output:
+        if output.name not in widths:
+            continue
+        dims = output.type.tensor_type.shape.dim
+        if len(dims) != 2:
+            width = widths[output.name]
+            raise ValueError(
+                f"output `{output.name}` has {len(dims)} dimensions, the contract wants [batch, {width}]"
+            )
+        dims[0].dim_param = "batch"
+        dims[1].dim_value = widths[output.name]
+    onnx.save(model, str(onnx_path))
 
 
 def export_onnx(
@@ -176,20 +204,27 @@ def export_onnx(
     outputs = ["logits"] if full["role"] == "master" else ["mean", "log_std"]
     onnx_path.parent.mkdir(parents=True, exist_ok=True)
     card_path = onnx_path.with_suffix(".json")
-    with torch.no_grad(), warnings.catch_warnings():
-        # The TorchScript exporter (dynamo=False) writes one self-contained file of plain
-        # ONNX ops at the opset asked for; newer torch warns that it is the legacy one.
-        warnings.simplefilter("ignore", DeprecationWarning)
-        torch.onnx.export(
-            module,
-            (torch.zeros(1, full["obs_len"], dtype=torch.float32),),
-            str(onnx_path),
-            input_names=["obs"],
-            output_names=outputs,
-            dynamic_axes={name: {0: "batch"} for name in ["obs", *outputs]},
-            opset_version=opset,
-            dynamo=False,
-        )
+    device = next(iter(module.parameters()), torch.zeros(0)).device
+    training = module.training
+    module.eval()
+    try:
+        with torch.no_grad(), warnings.catch_warnings():
+            # The TorchScript exporter (dynamo=False) writes one self-contained file of plain
+            # ONNX ops at the opset asked for; newer torch warns that it is the legacy one.
+            warnings.simplefilter("ignore", DeprecationWarning)
+            torch.onnx.export(
+                module,
+                (torch.zeros(1, full["obs_len"], dtype=torch.float32, device=device),),
+                str(onnx_path),
+                input_names=["obs"],
+                output_names=outputs,
+                dynamic_axes={name: {0: "batch"} for name in ["obs", *outputs]},
+                opset_version=opset,
+                dynamo=False,
+            )
+    finally:
+        module.train(training)
+    _declare_output_widths(onnx_path, {name: 3 if name == "logits" else 12 for name in outputs})
     card_path.write_text(json.dumps(full, indent=2) + "\n")
     try:
         _native.check_model(str(card_path))

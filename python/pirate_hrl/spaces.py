@@ -43,9 +43,7 @@ def action_space(is_master: bool) -> spaces.Space:
     return spaces.Box(-1.0, 1.0, shape=(len(ACTUATORS),), dtype=np.float32)
 
 
-def split_observation(
-    obs: np.ndarray, depth_size: tuple[int, int]
-) -> tuple[np.ndarray, np.ndarray | None]:
+def split_observation(obs: np.ndarray, depth_size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray | None]:
     """The kinematic values and the ``(height, width)`` depth image (``None`` if kinematic)
     of one observation, or of a batch along its first axis."""
     width, height = depth_size

@@ -114,9 +114,7 @@ class PirateVectorEnv(VectorEnv):
         b = self._result(self._native.reset(seeds))
         return b.obs, vector_info(b)
 
-    def step(
-        self, actions: Any
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Steps every sub-env (with ``NEXT_STEP`` autoreset); ``actions`` is ``(n, 12)``, or
         ``(n,)`` skill indices for masters."""
         if self._is_master:

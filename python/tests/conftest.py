@@ -37,6 +37,26 @@ def pirate(*args: str, env: dict[str, str] | None = None, timeout: float = 600) 
     return out.stdout
 
 
+def evaluate(scenario: str, agent: str, models_dir: Path) -> dict[str, Any]:
+    """``pirate eval --scenario SCENARIO --agent AGENT --json`` with the agents of
+    ``models_dir``: its report, after checking that no episode ended in a policy error."""
+    report = json.loads(
+        pirate(
+            "eval",
+            "--scenario",
+            scenario,
+            "--agent",
+            agent,
+            "--json",
+            env={"PIRATE_MODELS_DIR": str(models_dir)},
+        )
+    )
+    assert report["agent"] == agent
+    for episode in report["episodes"]:
+        assert episode["reason"] != "policy_error" and episode["steps"] > 0, episode
+    return report
+
+
 def reference(request: dict[str, Any]) -> list[list[dict[str, Any]]]:
     """The Rust environment's trajectories for ``request`` (``reference-trajectory``)."""
     out = subprocess.run(

@@ -23,7 +23,9 @@ CASES: list[tuple[str, dict[str, Any]]] = [
 
 
 @pytest.mark.parametrize("state_set", ["kinematic", "visual"])
-@pytest.mark.parametrize(("env_id", "options"), CASES, ids=[f"{i}-{next(iter(o.values()))}" for i, o in CASES])
+@pytest.mark.parametrize(
+    ("env_id", "options"), CASES, ids=[f"{i}-{next(iter(o.values()))}" for i, o in CASES]
+)
 def test_check_env_passes(env_id: str, options: dict[str, Any], state_set: str) -> None:
     env = gym.make(env_id, state_set=state_set, render_mode="rgb_array", **options)
     with warnings.catch_warnings(record=True) as caught:
@@ -70,7 +72,9 @@ def test_info_render_and_split() -> None:
     kin = pirate_hrl.make("straight-2m", "kinematic", render_mode="rgb_array", seed=0)
     kin.reset()
     # The kinematic env renders its camera on demand: the same view, without noise.
-    np.testing.assert_allclose(kin.depth_image(), pirate_hrl.split_observation(env.reset(seed=0)[0], (32, 32))[1])
+    np.testing.assert_allclose(
+        kin.depth_image(), pirate_hrl.split_observation(env.reset(seed=0)[0], (32, 32))[1]
+    )
 
 
 def test_the_registered_ids_make_the_classes() -> None:

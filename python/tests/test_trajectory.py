@@ -9,11 +9,10 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import reference
 
 import pirate_hrl
 from pirate_hrl.env import _NativeEnv
-
-from conftest import reference
 
 FLOAT_INFO = ("progress_m", "distance_m", "network_length_m", "sim_time_s")
 
@@ -29,7 +28,9 @@ def _python_episode(env: _NativeEnv, seed: int, actions: np.ndarray) -> tuple[li
     for a in actions:
         obs, reward, terminated, truncated, info = env.step(a)
         used += 1
-        points.append({"obs": obs, "reward": reward, "terminated": terminated, "truncated": truncated, "info": info})
+        points.append(
+            {"obs": obs, "reward": reward, "terminated": terminated, "truncated": truncated, "info": info}
+        )
         if terminated or truncated:
             with pytest.raises(pirate_hrl.ResetNeeded, match="episode ended"):
                 env.step(a)
@@ -41,7 +42,7 @@ def _compare(env: _NativeEnv, seeds: list[int], steps: int, noise: float, skill:
     rng = np.random.default_rng(7)
     # Beyond [-1, 1] on purpose: both sides clamp.
     actions = [rng.uniform(-1.3, 1.3, size=(steps, 12)).astype(np.float32) for _ in seeds]
-    python = [_python_episode(env, s, a) for s, a in zip(seeds, actions)]
+    python = [_python_episode(env, s, a) for s, a in zip(seeds, actions, strict=True)]
     config = env.config
     request = {
         "scenario": env.scenario,
@@ -51,13 +52,13 @@ def _compare(env: _NativeEnv, seeds: list[int], steps: int, noise: float, skill:
         "depth": list(env.depth_size),
         "reward": config["reward"],
         "skill": skill,
-        "episodes": [{"seed": s, "actions": a.tolist()} for s, a in zip(seeds, actions)],
+        "episodes": [{"seed": s, "actions": a.tolist()} for s, a in zip(seeds, actions, strict=True)],
     }
     rust = reference(request)
     compared = 0
-    for (points, used), ref in zip(python, rust):
+    for (points, used), ref in zip(python, rust, strict=True):
         assert len(points) == len(ref) == used + 1
-        for k, (p, r) in enumerate(zip(points, ref)):
+        for k, (p, r) in enumerate(zip(points, ref, strict=True)):
             where = f"step {k}"
             assert _bits(p["obs"]) == r["obs_bits"], where
             assert _bits(p["reward"]) == [r["reward_bits"]], where

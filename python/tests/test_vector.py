@@ -17,7 +17,9 @@ def _actions(n: int, steps: int, seed: int = 3) -> np.ndarray:
 
 
 def test_next_step_autoreset() -> None:
-    venv = pirate_hrl.make_vec(2, "flat", scenario="straight-2m", state_set="kinematic", max_steps=4, threads=2)
+    venv = pirate_hrl.make_vec(
+        2, "flat", scenario="straight-2m", state_set="kinematic", max_steps=4, threads=2
+    )
     assert venv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     single = pirate_hrl.make("straight-2m", "kinematic", max_steps=4)
     obs, info = venv.reset(seed=10)
@@ -54,7 +56,7 @@ def test_one_thread_and_two_give_the_same_transitions() -> None:
             obs, reward, _, _, info = venv.step(a)
             out += [obs, reward, info["progress_m"]]
         runs.append(out)
-    for a, b in zip(*runs):
+    for a, b in zip(*runs, strict=True):
         np.testing.assert_array_equal(a, b)
 
 
@@ -91,7 +93,11 @@ def test_bad_vector_input_is_refused() -> None:
 
 def test_make_vec_through_gymnasium_builds_the_native_vector_env() -> None:
     venv = gym.make_vec(
-        pirate_hrl.FLAT_ID, num_envs=2, vectorization_mode="vector_entry_point", scenario="straight-2m", state_set="kinematic"
+        pirate_hrl.FLAT_ID,
+        num_envs=2,
+        vectorization_mode="vector_entry_point",
+        scenario="straight-2m",
+        state_set="kinematic",
     )
     assert isinstance(venv, pirate_hrl.PirateVectorEnv)
     obs, _ = venv.reset(seed=1)

@@ -1,7 +1,10 @@
 //! Fixtures shared by the test files in `tests/tests/`: scratch directories, the L-shaped
-//! test pipe, the repository's root, and finding the tools the environment-dependent tests
-//! need ([`probe`]).
+//! test pipe, the repository's root, finding the tools the environment-dependent tests
+//! need ([`probe`]), and the source fingerprint the Python extension is built with
+//! ([`fingerprint`], the extension's own `python/fingerprint.rs`).
 
+#[path = "../../python/fingerprint.rs"]
+pub mod fingerprint;
 pub mod probe;
 
 use pirate_sim::pipe::{PipeNetwork, SegmentSpec};

@@ -1,6 +1,6 @@
 //! Finding the tools the environment-dependent tests need: Debian's chromium and npm (the
-//! browser test), the rerun CLI (checking recordings) and the DejaVu font (the learning-curve
-//! plots). Compiled twice: into the build script, which marks a test whose tool is missing as
+//! browser test), the rerun CLI (checking recordings), the DejaVu font (the learning-curve
+//! plots) and Python 3 with `pirate_hrl` and the packages of its test suite. Compiled twice: into the build script, which marks a test whose tool is missing as
 //! ignored with its reason, and into the library, where the tests find the same tools.
 
 use std::path::{Path, PathBuf};
@@ -13,6 +13,20 @@ pub const REQUIRE_RERUN: &str = "PIRATE_REQUIRE_RERUN";
 pub const REQUIRE_FONT: &str = "PIRATE_REQUIRE_FONT";
 /// The chromium binary to use; without it, `chromium` on `PATH`.
 pub const CHROMIUM: &str = "PIRATE_CHROMIUM";
+/// Set, the Python suite runs, and fails clearly, even without Python or its packages.
+pub const REQUIRE_PYTHON: &str = "PIRATE_REQUIRE_PYTHON";
+/// The Python interpreter to use; without it, `python3` on `PATH`.
+pub const PYTHON: &str = "PIRATE_PYTHON";
+/// The modules the Python suite imports (`python/requirements-test.txt` and the package).
+pub const PYTHON_MODULES: [&str; 7] = [
+    "pirate_hrl",
+    "gymnasium",
+    "pytest",
+    "torch",
+    "onnx",
+    "stable_baselines3",
+    "ray",
+];
 
 /// Font files the learning-curve plots load, the first one found (as
 /// `pirate_learn::plot::FONT_PATHS`).
@@ -47,6 +61,34 @@ pub fn chromium() -> Option<PathBuf> {
         Some(p) => Some(PathBuf::from(p)).filter(|p| p.is_file()),
         None => on_path("chromium"),
     }
+}
+
+/// The Python interpreter: `$PIRATE_PYTHON` if set (and a file), else `python3` on `PATH`.
+pub fn python() -> Option<PathBuf> {
+    match std::env::var_os(PYTHON) {
+        Some(p) => Some(PathBuf::from(p)).filter(|p| p.is_file()),
+        None => on_path("python3"),
+    }
+}
+
+/// Where `python` finds each of [`PYTHON_MODULES`] (its file), `None` for a missing one;
+/// `None` altogether if the interpreter does not run.
+pub fn python_modules(python: &Path) -> Option<Vec<Option<PathBuf>>> {
+    let script = format!(
+        "import importlib.util as u\nfor m in {PYTHON_MODULES:?}:\n    s = u.find_spec(m)\n    \
+         print(s.origin if s and s.origin else '')"
+    );
+    let out = std::process::Command::new(python)
+        .args(["-c", &script])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    let found: Vec<Option<PathBuf>> = text
+        .lines()
+        .map(|l| (!l.is_empty()).then(|| PathBuf::from(l)))
+        .collect();
+    (found.len() == PYTHON_MODULES.len()).then_some(found)
 }
 
 /// The plots' font file, if installed.

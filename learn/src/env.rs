@@ -304,6 +304,11 @@ impl SimulEnv {
             pipes: Pipes::new(scenarios, config)?,
         })
     }
+
+    /// The robot's environment of the running episode (its world, camera and configuration).
+    pub fn env(&self) -> &Env {
+        self.pipes.env()
+    }
 }
 
 impl Environment for SimulEnv {

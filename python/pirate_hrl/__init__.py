@@ -4,6 +4,7 @@ Gymnasium environments.
 - :func:`make` / :class:`PirateEnv`: the robot, 12 set-points in the Table I modes;
 - :func:`make_skill` / :class:`SkillEnv`: one skill under its Table II mask and modes;
 - :func:`make_master` / :class:`MasterEnv`: a master choosing a skill every 30 steps;
+- :func:`make_simul` / :class:`SimulEnv`: HRL SIMUL, a skill and its set-points each step;
 - :func:`make_vec` / :class:`PirateVectorEnv`: many of one kind on Rust threads;
 - :func:`export_onnx`: a PyTorch (or Stable-Baselines3) policy to ``NAME.onnx`` +
   ``NAME.json`` per ``policies/ONNX.md``, an agent of ``pirate eval`` by its name.
@@ -20,9 +21,9 @@ from typing import Any
 from . import _native
 from ._native import ResetNeeded
 from ._options import Scenario, Skills
-from .env import MasterEnv, PirateEnv, SkillEnv
+from .env import MasterEnv, PirateEnv, SimulEnv, SkillEnv
 from .export import export_onnx
-from .registration import FLAT_ID, MASTER_ID, SKILL_ID, register_envs
+from .registration import FLAT_ID, MASTER_ID, SIMUL_ID, SKILL_ID, register_envs
 from .spaces import ACTUATORS, KINEMATIC_LEN, SKILLS, split_observation
 from .vector import PirateVectorEnv
 
@@ -37,15 +38,18 @@ __all__ = [
     "KINEMATIC_LEN",
     "MASTER_ID",
     "SKILLS",
+    "SIMUL_ID",
     "SKILL_ID",
     "MasterEnv",
     "PirateEnv",
     "PirateVectorEnv",
     "ResetNeeded",
+    "SimulEnv",
     "SkillEnv",
     "export_onnx",
     "make",
     "make_master",
+    "make_simul",
     "make_skill",
     "make_vec",
     "models_dir",
@@ -80,6 +84,11 @@ def make_master(
 ) -> MasterEnv:
     """A master over ``skills``; see :class:`MasterEnv`."""
     return MasterEnv(skills, state_set, seed=seed, **options)
+
+
+def make_simul(state_set: str = "visual", *, seed: int | None = None, **options: Any) -> SimulEnv:
+    """HRL SIMUL's environment; see :class:`SimulEnv`."""
+    return SimulEnv(state_set, seed=seed, **options)
 
 
 def make_vec(

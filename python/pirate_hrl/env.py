@@ -1,6 +1,7 @@
 """The PIRATE environments as ``gymnasium.Env``: the robot (:class:`PirateEnv`), one skill
-(:class:`SkillEnv`) and a master over the three skills (:class:`MasterEnv`), each the Rust
-environment of the training crate behind the native module, stepped with the GIL released.
+(:class:`SkillEnv`), a master over the three skills (:class:`MasterEnv`) and HRL SIMUL's
+robot under the skill each step names (:class:`SimulEnv`), each the Rust environment of the
+training crate behind the native module, stepped with the GIL released.
 
 Seeds: ``reset(seed=s)`` starts the episode the Rust environment's ``reset(s)`` starts (for a
 dynamic scenario, network ``s``: the one ``pirate eval --seed s`` sees). ``reset()`` without a
@@ -18,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 from . import _native
-from ._actions import continuous, discrete
+from ._actions import encoder
 from ._batch import Batch, decode, single_info
 from ._options import Scenario, Skills, check_seed, spec_json
 from .spaces import action_space, observation_space
@@ -41,8 +42,8 @@ class _NativeEnv(gym.Env[np.ndarray, Any]):
         self._obs_len: int = d.obs_len
         self._first_seed = check_seed(seed)
         self.observation_space = observation_space(d.state_set, d.depth_size)
-        self.action_space = action_space(d.is_master)
-        self._is_master: bool = d.is_master
+        self.action_space = action_space(d.action_kind)
+        self._encode = encoder(d.action_kind, None)
 
     @property
     def state_set(self) -> str:
@@ -83,8 +84,7 @@ class _NativeEnv(gym.Env[np.ndarray, Any]):
 
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         """One step; ``ValueError`` for a bad action, ``ResetNeeded`` outside an episode."""
-        values = discrete(action, None) if self._is_master else continuous(action, (12,))
-        b = self._batch(self._native.step(values))
+        b = self._batch(self._native.step(self._encode(action)))
         return (
             b.obs[0],
             float(b.reward[0]),
@@ -201,5 +201,30 @@ class MasterEnv(_NativeEnv):
             depth=depth,
             skills=skills,
             models_dir=models_dir,
+        )
+        self._start(spec, seed, render_mode)
+
+
+class SimulEnv(_NativeEnv):
+    """HRL SIMUL's environment, for a trainer that learns the master and the three skills
+    together: an action is ``{"skill": index, "action": 12 set-points}``, and the named
+    skill's Table II mask and modes are applied to the set-points (the trainer's master picks
+    the skill, e.g. every 30 steps). Scenario, step limit and rewards default to the Rust HRL
+    SIMUL config (``dynamic-5-junction``, 3000 steps). ``info["skill"]`` names the skill."""
+
+    def __init__(
+        self,
+        state_set: str = "visual",
+        *,
+        scenario: Scenario | None = None,
+        seed: int | None = None,
+        noise: float = 0.0,
+        max_steps: int | None = None,
+        depth: tuple[int, int] | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        """As :class:`PirateEnv`, with the HRL SIMUL config's scenario and step limit."""
+        spec = spec_json(
+            "simul", scenario=scenario, state_set=state_set, noise=noise, max_steps=max_steps, depth=depth
         )
         self._start(spec, seed, render_mode)

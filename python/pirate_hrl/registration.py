@@ -1,7 +1,8 @@
 """Gymnasium registration of the three environments (done on ``import pirate_hrl``):
 ``gymnasium.make("pirate_hrl/PirateEnv-v0", scenario=...)``, ``pirate_hrl/PirateSkill-v0``
-(``skill=...``) and ``pirate_hrl/PirateMaster-v0`` (``skills=...``); ``gymnasium.make_vec``
-of any of them builds the native vector env (:class:`~pirate_hrl.vector.PirateVectorEnv`).
+(``skill=...``), ``pirate_hrl/PirateMaster-v0`` (``skills=...``) and
+``pirate_hrl/PirateSimul-v0``; ``gymnasium.make_vec`` of any of them builds the native
+vector env (:class:`~pirate_hrl.vector.PirateVectorEnv`).
 Step limits are the environments' own (they truncate), so no ``TimeLimit`` is added."""
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from .vector import PirateVectorEnv
 FLAT_ID = "pirate_hrl/PirateEnv-v0"
 SKILL_ID = "pirate_hrl/PirateSkill-v0"
 MASTER_ID = "pirate_hrl/PirateMaster-v0"
+SIMUL_ID = "pirate_hrl/PirateSimul-v0"
 
 
 def flat_vector(num_envs: int, **options: Any) -> PirateVectorEnv:
@@ -32,12 +34,18 @@ def master_vector(num_envs: int, **options: Any) -> PirateVectorEnv:
     return PirateVectorEnv(num_envs, "master", **options)
 
 
+def simul_vector(num_envs: int, **options: Any) -> PirateVectorEnv:
+    """The native vector env of HRL SIMUL envs."""
+    return PirateVectorEnv(num_envs, "simul", **options)
+
+
 def register_envs() -> None:
-    """Registers the three ids (again harmlessly)."""
+    """Registers the four ids (again harmlessly)."""
     for env_id, entry, vector in (
         (FLAT_ID, "pirate_hrl.env:PirateEnv", flat_vector),
         (SKILL_ID, "pirate_hrl.env:SkillEnv", skill_vector),
         (MASTER_ID, "pirate_hrl.env:MasterEnv", master_vector),
+        (SIMUL_ID, "pirate_hrl.env:SimulEnv", simul_vector),
     ):
         if env_id not in gym.registry:
             gym.register(env_id, entry_point=entry, vector_entry_point=vector)

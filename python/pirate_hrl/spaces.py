@@ -36,11 +36,16 @@ def observation_space(state_set: str, depth_size: tuple[int, int]) -> spaces.Box
     return spaces.Box(np.concatenate(low), np.concatenate(high), dtype=np.float32)
 
 
-def action_space(is_master: bool) -> spaces.Space:
-    """12 set-points in [-1, 1] (``w1..w6, J1..J6``), or a master's ``Discrete(3)``."""
-    if is_master:
+def action_space(kind: str) -> spaces.Space:
+    """The action space of an action kind: ``continuous``, 12 set-points in [-1, 1]
+    (``w1..w6, J1..J6``); ``skill``, a master's ``Discrete(3)``; ``skill_and_action``
+    (HRL SIMUL), a ``Dict`` of both, ``{"skill": Discrete(3), "action": Box(12)}``."""
+    setpoints = spaces.Box(-1.0, 1.0, shape=(len(ACTUATORS),), dtype=np.float32)
+    if kind == "continuous":
+        return setpoints
+    if kind == "skill":
         return spaces.Discrete(len(SKILLS))
-    return spaces.Box(-1.0, 1.0, shape=(len(ACTUATORS),), dtype=np.float32)
+    return spaces.Dict({"skill": spaces.Discrete(len(SKILLS)), "action": setpoints})
 
 
 def split_observation(obs: np.ndarray, depth_size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray | None]:

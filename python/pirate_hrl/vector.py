@@ -23,16 +23,16 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _native
-from ._actions import continuous, discrete
+from ._actions import encoder
 from ._batch import Batch, decode, vector_info
 from ._options import Scenario, Skills, check_seed, spec_json
 from .spaces import action_space, observation_space
 
-KINDS = ("flat", "skill", "master")
+KINDS = ("flat", "skill", "master", "simul")
 
 
 class PirateVectorEnv(VectorEnv):
-    """``num_envs`` environments of one kind (``flat``, ``skill`` or ``master``) on
+    """``num_envs`` environments of one kind (``flat``, ``skill``, ``master`` or ``simul``) on
     ``threads`` Rust threads (default: as many as envs, at most the CPU count)."""
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -53,8 +53,8 @@ class PirateVectorEnv(VectorEnv):
         models_dir: str | os.PathLike[str] | None = None,
     ) -> None:
         """The options are those of :class:`~pirate_hrl.PirateEnv`, :class:`~pirate_hrl.SkillEnv`
-        (``skill``, default ``clamp-drive``) and :class:`~pirate_hrl.MasterEnv` (``skills``,
-        ``models_dir``)."""
+        (``skill``, default ``clamp-drive``), :class:`~pirate_hrl.MasterEnv` (``skills``,
+        ``models_dir``) and :class:`~pirate_hrl.SimulEnv`."""
         if kind not in KINDS:
             raise ValueError(f"kind must be one of {', '.join(KINDS)}, got {kind!r}")
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
@@ -81,10 +81,10 @@ class PirateVectorEnv(VectorEnv):
         self.num_envs = num_envs
         self.threads = threads
         self._obs_len: int = d.obs_len
-        self._is_master: bool = d.is_master
+        self._encode = encoder(d.action_kind, num_envs)
         self.depth_size: tuple[int, int] = d.depth_size
         self.single_observation_space = observation_space(d.state_set, d.depth_size)
-        self.single_action_space = action_space(d.is_master)
+        self.single_action_space = action_space(d.action_kind)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
 
@@ -115,13 +115,10 @@ class PirateVectorEnv(VectorEnv):
         return b.obs, vector_info(b)
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        """Steps every sub-env (with ``NEXT_STEP`` autoreset); ``actions`` is ``(n, 12)``, or
-        ``(n,)`` skill indices for masters."""
-        if self._is_master:
-            values = discrete(actions, self.num_envs)
-        else:
-            values = continuous(actions, (self.num_envs, 12))
-        b = self._result(self._native.step(values))
+        """Steps every sub-env (with ``NEXT_STEP`` autoreset); ``actions`` is ``(n, 12)``,
+        ``(n,)`` skill indices for masters, or ``{"skill": (n,), "action": (n, 12)}`` for HRL
+        SIMUL."""
+        b = self._result(self._native.step(self._encode(actions)))
         return (
             b.obs,
             b.reward.astype(np.float64),

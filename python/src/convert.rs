@@ -51,11 +51,12 @@ fn text<'py>(
     (key, "str", 1usize, PyList::new(py, values)?).into_pyobject(py)
 }
 
-/// The batch tuple of `transitions`; `master` adds the chosen skill's column.
+/// The batch tuple of `transitions`; `names_skill` adds the column of the skill each action
+/// named.
 pub fn batch<'py>(
     py: Python<'py>,
     transitions: &[Transition],
-    master: bool,
+    names_skill: bool,
 ) -> PyResult<Bound<'py, PyTuple>> {
     let t = transitions;
     let f32s = |f: &dyn Fn(&Transition) -> f32| f32_bytes(t.iter().map(f));
@@ -109,7 +110,7 @@ pub fn batch<'py>(
             t.iter().map(|x| x.info.end_detail.clone()).collect(),
         )?,
     ];
-    if master {
+    if names_skill {
         info.push(text(
             py,
             "skill",

@@ -2,7 +2,7 @@
 //! stream, the action check, and the episode's phase (stepping before `reset` or after the
 //! episode ended is refused, as is stepping after a panic until the next `reset`).
 
-use pirate_learn::env::{MasterEnv, PipeEnv};
+use pirate_learn::env::{MasterEnv, PipeEnv, SimulEnv};
 use pirate_policies::skill::Skill;
 use pirate_sim::env::{Env, EnvConfig, Environment, Info, StateSet, KINEMATIC_LEN};
 use pirate_sim::sensors::DepthCamera;
@@ -18,6 +18,8 @@ pub enum Inner {
     Pipe(PipeEnv),
     /// A master's decision process over three skills.
     Master(MasterEnv),
+    /// HRL SIMUL's robot under the skill each step names.
+    Simul(SimulEnv),
 }
 
 impl Inner {
@@ -26,6 +28,7 @@ impl Inner {
         match self {
             Self::Pipe(e) => e,
             Self::Master(e) => e,
+            Self::Simul(e) => e,
         }
     }
 
@@ -34,6 +37,7 @@ impl Inner {
         match self {
             Self::Pipe(e) => e.env(),
             Self::Master(e) => e.env(),
+            Self::Simul(e) => e.env(),
         }
     }
 }
@@ -51,7 +55,7 @@ pub struct Transition {
     pub truncated: bool,
     /// Diagnostics.
     pub info: Info,
-    /// A master's chosen skill.
+    /// The skill the action named (master and HRL SIMUL envs).
     pub skill: Option<Skill>,
 }
 
@@ -157,10 +161,11 @@ impl Core {
             }
         }
         self.action.check(values)?;
-        let skill = match self.action {
-            ActionKind::Skill => Some(self.action.skill(values)?),
-            ActionKind::Continuous => None,
-        };
+        let skill = self
+            .action
+            .names_skill()
+            .then(|| self.action.skill(values))
+            .transpose()?;
         self.phase = Phase::Broken;
         let step = guarded(|| {
             self.inner

@@ -1,7 +1,7 @@
-//! The episode definitions of the skill and master environments: the repository's Rust
-//! training configurations of HRL VISUAL (`policies/configs/hrl-visual-*.toml`), embedded
-//! and parsed as `pirate train` parses them, so a Python skill or master env has the Rust
-//! training env's scenario, step limit and reward weights unless the caller overrides them.
+//! The episode definitions of the skill, master and HRL SIMUL environments: the repository's
+//! Rust training configurations (`policies/configs/hrl-visual-*.toml`, `hrl-simul.toml`),
+//! embedded and parsed as `pirate train` parses them, so a Python env has the Rust training
+//! env's scenario, step limit and reward weights unless the caller overrides them.
 
 use pirate_learn::TrainConfig;
 use pirate_policies::skill::Skill;
@@ -23,5 +23,12 @@ pub fn skill(skill: Skill) -> Fallible<TrainConfig> {
 pub fn master() -> Fallible<TrainConfig> {
     Ok(TrainConfig::from_toml(include_str!(
         "../../policies/configs/hrl-visual.toml"
+    ))?)
+}
+
+/// The Rust training configuration of HRL SIMUL (its scenario and step limit).
+pub fn simul() -> Fallible<TrainConfig> {
+    Ok(TrainConfig::from_toml(include_str!(
+        "../../policies/configs/hrl-simul.toml"
     ))?)
 }

@@ -5,7 +5,6 @@ use pyo3::prelude::*;
 
 use pirate_sim::env::StateSet;
 
-use crate::action::ActionKind;
 use crate::core::Core;
 
 /// What an environment observes and takes.
@@ -14,8 +13,9 @@ use crate::core::Core;
 pub struct Description {
     /// Length of an observation.
     pub obs_len: usize,
-    /// Whether an action is a skill's index (a master env) rather than 12 set-points.
-    pub is_master: bool,
+    /// What an action is: `continuous` (12 set-points), `skill` (a master's skill index) or
+    /// `skill_and_action` (HRL SIMUL: the index, then 12 set-points).
+    pub action_kind: &'static str,
     /// `"kinematic"` or `"visual"`.
     pub state_set: &'static str,
     /// The depth camera's `(width, height)`.
@@ -32,7 +32,7 @@ impl Description {
         let config = core.config();
         Self {
             obs_len: core.observation_len(),
-            is_master: core.action() == ActionKind::Skill,
+            action_kind: core.action().name(),
             state_set: match config.state_set {
                 StateSet::Kinematic => "kinematic",
                 StateSet::Visual => "visual",

@@ -4,7 +4,6 @@
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyTuple};
 
-use crate::action::ActionKind;
 use crate::convert::{batch, f32_bytes, floats};
 use crate::core::Core;
 use crate::describe::Description;
@@ -16,7 +15,7 @@ use crate::spec::EnvSpec;
 #[pyclass(module = "pirate_hrl._native", name = "NativeEnv")]
 pub struct NativeEnv {
     core: Shared<Core>,
-    master: bool,
+    names_skill: bool,
 }
 
 #[pymethods]
@@ -27,7 +26,7 @@ impl NativeEnv {
         let spec = EnvSpec::from_json(spec)?;
         let core = py.detach(|| Core::new(&spec))?;
         Ok(Self {
-            master: core.action() == ActionKind::Skill,
+            names_skill: core.action().names_skill(),
             core: Shared::new(core),
         })
     }
@@ -37,7 +36,7 @@ impl NativeEnv {
     #[pyo3(signature = (seed=None))]
     fn reset<'py>(&self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyTuple>> {
         let t = self.core.run(py, |c| c.reset(seed))?;
-        batch(py, &[t], self.master)
+        batch(py, &[t], self.names_skill)
     }
 
     /// One step with `action`, the bytes of float32 values; the batch tuple of one
@@ -45,7 +44,7 @@ impl NativeEnv {
     fn step<'py>(&self, py: Python<'py>, action: &[u8]) -> PyResult<Bound<'py, PyTuple>> {
         let values = floats(action)?;
         let t = self.core.run(py, |c| c.step(&values))?;
-        batch(py, &[t], self.master)
+        batch(py, &[t], self.names_skill)
     }
 
     /// The current depth image (float32 bytes, row-major, row 0 on top, in [0, 1]).

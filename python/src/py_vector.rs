@@ -5,7 +5,6 @@
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::action::ActionKind;
 use crate::convert::{batch, floats};
 use crate::describe::Description;
 use crate::shared::Shared;
@@ -16,7 +15,7 @@ use crate::vector::VecCore;
 #[pyclass(module = "pirate_hrl._native", name = "NativeVectorEnv")]
 pub struct NativeVectorEnv {
     envs: Shared<VecCore>,
-    master: bool,
+    names_skill: bool,
 }
 
 #[pymethods]
@@ -27,7 +26,7 @@ impl NativeVectorEnv {
         let spec = EnvSpec::from_json(spec)?;
         let envs = py.detach(|| VecCore::new(&spec, num_envs, threads))?;
         Ok(Self {
-            master: envs.cores()[0].action() == ActionKind::Skill,
+            names_skill: envs.cores()[0].action().names_skill(),
             envs: Shared::new(envs),
         })
     }
@@ -39,7 +38,7 @@ impl NativeVectorEnv {
         seeds: Vec<Option<u64>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let out = self.envs.run(py, |v| v.reset(&seeds))?;
-        batch(py, &out, self.master)
+        batch(py, &out, self.names_skill)
     }
 
     /// Steps every env with its row of `actions` (float32 bytes, `n × width`); the batch
@@ -47,7 +46,7 @@ impl NativeVectorEnv {
     fn step<'py>(&self, py: Python<'py>, actions: &[u8]) -> PyResult<Bound<'py, PyTuple>> {
         let values = floats(actions)?;
         let out = self.envs.run(py, |v| v.step(&values))?;
-        batch(py, &out, self.master)
+        batch(py, &out, self.names_skill)
     }
 
     /// What each environment observes and takes.

@@ -1,14 +1,15 @@
 //! [`EnvSpec`]: the environment Python asks for, parsed from JSON (unknown fields refused),
 //! and how it is built from the Rust training environments of `pirate-learn`: the robot
 //! under the Table I modes (`flat`: `PipeEnv` without a skill), one skill (`skill`: `PipeEnv`
-//! with the skill's Table II mask and modes and the episode of its Rust training config), or
-//! a master choosing among three skills (`master`: `MasterEnv`, 30-step options).
+//! with the skill's Table II mask and modes and the episode of its Rust training config), a
+//! master choosing among three skills (`master`: `MasterEnv`, 30-step options), or HRL
+//! SIMUL's env, where each step names a skill and its set-points (`simul`: `SimulEnv`).
 
 use std::path::PathBuf;
 
 use serde::Deserialize;
 
-use pirate_learn::env::{MasterEnv, PipeEnv};
+use pirate_learn::env::{MasterEnv, PipeEnv, SimulEnv};
 use pirate_learn::run::env_config;
 use pirate_learn::TrainConfig;
 use pirate_policies::onnx::DepthSize;
@@ -36,6 +37,8 @@ pub enum Kind {
     Skill,
     /// A master: one step picks a skill, which runs up to 30 control steps.
     Master,
+    /// HRL SIMUL: one step is a skill's index and the 12 set-points it applies.
+    Simul,
 }
 
 /// What Python asks for; absent fields take the kind's defaults.
@@ -45,7 +48,7 @@ pub struct EnvSpec {
     /// Which environment.
     pub kind: Kind,
     /// A bundled scenario's name or a `.toml` path; absent: `dynamic-5-junction` (flat), the
-    /// skill's or master's training scenario.
+    /// skill's, master's or HRL SIMUL's training scenario.
     #[serde(default)]
     pub scenario: Option<String>,
     /// Kinematic or visual observations.
@@ -96,8 +99,12 @@ impl EnvSpec {
     fn check(&self) -> Fallible<()> {
         let problem = match (self.kind, self.skill, &self.skills) {
             (Kind::Skill, None, _) => Some("a skill env needs `skill`"),
-            (Kind::Flat | Kind::Master, Some(_), _) => Some("`skill` is only for a skill env"),
-            (Kind::Flat | Kind::Skill, _, Some(_)) => Some("`skills` is only for a master env"),
+            (Kind::Flat | Kind::Master | Kind::Simul, Some(_), _) => {
+                Some("`skill` is only for a skill env")
+            }
+            (Kind::Flat | Kind::Skill | Kind::Simul, _, Some(_)) => {
+                Some("`skills` is only for a master env")
+            }
             _ => None,
         };
         let problem = problem.or_else(|| {
@@ -119,6 +126,7 @@ impl EnvSpec {
         let (config, scenario) = match (self.kind, self.skill) {
             (Kind::Skill, Some(skill)) => self.trained(defaults::skill(skill)?),
             (Kind::Master, _) => self.trained(defaults::master()?),
+            (Kind::Simul, _) => self.trained(defaults::simul()?),
             _ => self.flat(),
         };
         let scenarios = std::slice::from_ref(&scenario);
@@ -133,6 +141,10 @@ impl EnvSpec {
                 let env = MasterEnv::new(scenarios, &config, skills)?;
                 (Inner::Master(env), ActionKind::Skill)
             }
+            Kind::Simul => (
+                Inner::Simul(SimulEnv::new(scenarios, &config)?),
+                ActionKind::SkillAndAction,
+            ),
             Kind::Flat | Kind::Skill => {
                 let env = PipeEnv::new(scenarios, &config, self.skill)?;
                 (Inner::Pipe(env), ActionKind::Continuous)

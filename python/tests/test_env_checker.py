@@ -19,12 +19,13 @@ CASES: list[tuple[str, dict[str, Any]]] = [
     (pirate_hrl.SKILL_ID, {"skill": "clamp-drive"}),
     (pirate_hrl.SKILL_ID, {"skill": "enter-turn"}),
     (pirate_hrl.MASTER_ID, {"skills": "scripted"}),
+    (pirate_hrl.SIMUL_ID, {}),
 ]
 
 
 @pytest.mark.parametrize("state_set", ["kinematic", "visual"])
 @pytest.mark.parametrize(
-    ("env_id", "options"), CASES, ids=[f"{i}-{next(iter(o.values()))}" for i, o in CASES]
+    ("env_id", "options"), CASES, ids=[f"{i}-{'-'.join(map(str, o.values()))}" for i, o in CASES]
 )
 def test_check_env_passes(env_id: str, options: dict[str, Any], state_set: str) -> None:
     env = gym.make(env_id, state_set=state_set, render_mode="rgb_array", **options)
@@ -52,6 +53,10 @@ def test_spaces_follow_the_observation_document(state_set: str) -> None:
     assert pirate_hrl.ACTUATORS == ("w1", "w2", "w3", "w4", "w5", "w6", "J1", "J2", "J3", "J4", "J5", "J6")
     master = pirate_hrl.make_master(state_set=state_set)
     assert master.action_space == gym.spaces.Discrete(3)
+    simul = pirate_hrl.make_simul(state_set=state_set)
+    assert simul.action_space == gym.spaces.Dict(
+        {"skill": gym.spaces.Discrete(3), "action": env.action_space}
+    )
     assert pirate_hrl.SKILLS == ("clamp-drive", "enter-turn", "exit-turn")
 
 
@@ -81,4 +86,19 @@ def test_the_registered_ids_make_the_classes() -> None:
     assert isinstance(gym.make(pirate_hrl.FLAT_ID, scenario="straight-2m").unwrapped, pirate_hrl.PirateEnv)
     assert isinstance(gym.make(pirate_hrl.SKILL_ID, skill="exit-turn").unwrapped, pirate_hrl.SkillEnv)
     assert isinstance(gym.make(pirate_hrl.MASTER_ID).unwrapped, pirate_hrl.MasterEnv)
+    assert isinstance(gym.make(pirate_hrl.SIMUL_ID).unwrapped, pirate_hrl.SimulEnv)
     assert "eval-5-junction" in pirate_hrl.scenarios()
+
+
+def test_simul_applies_the_named_skills_mask() -> None:
+    env = pirate_hrl.make_simul("kinematic", scenario="straight-2m")
+    env.reset(seed=0)
+    obs, _, _, _, info = env.step({"skill": 2, "action": np.ones(12, dtype=np.float32)})
+    assert info["skill"] == "exit-turn"
+    # Exit Turn does not use w1..w3: the applied action (the observation's last 12) holds them at 0.
+    np.testing.assert_array_equal(obs[78:81], np.zeros(3, dtype=np.float32))
+    np.testing.assert_array_equal(obs[81:90], np.ones(9, dtype=np.float32))
+    with pytest.raises(ValueError, match="a dict with 'skill' and 'action'"):
+        env.step(np.ones(12))
+    with pytest.raises(ValueError, match=r"action\[2\] \(w3\) is NaN"):
+        env.step({"skill": 0, "action": np.array([0, 0, np.nan] + [0] * 9)})

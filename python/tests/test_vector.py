@@ -69,8 +69,17 @@ def test_master_vector_env_takes_skill_indices() -> None:
     # Clamp Drive runs its 30 steps; the scripted Enter Turn, with no bend ahead, says at
     # once that it is done, which ends its option early.
     assert info["steps"][0] == 30 and 1 <= info["steps"][1] < 30
-    with pytest.raises(ValueError, match="skill index"):
+    with pytest.raises(ValueError, match=r"env 1: the skill is an index 0 \(clamp-drive\)"):
         venv.step(np.array([0, 3]))
+
+
+def test_simul_vector_env_takes_skills_and_set_points() -> None:
+    venv = pirate_hrl.make_vec(2, "simul", state_set="kinematic", threads=2)
+    venv.reset(seed=4)
+    obs, _, _, _, info = venv.step({"skill": np.array([1, 2]), "action": np.ones((2, 12))})
+    assert info["skill"].tolist() == ["enter-turn", "exit-turn"]
+    # Enter Turn holds w4..w6, Exit Turn w1..w3 (Table II).
+    assert obs[0, 81:84].tolist() == [0, 0, 0] and obs[1, 78:81].tolist() == [0, 0, 0]
 
 
 def test_bad_vector_input_is_refused() -> None:

@@ -9,6 +9,7 @@
 pub mod baselines;
 pub mod eval;
 pub mod executor;
+pub mod handoff;
 pub mod onnx;
 pub mod outcome;
 pub mod policy;

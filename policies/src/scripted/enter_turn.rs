@@ -10,16 +10,19 @@
 //!    middle modules cannot enter a bend whose plane the rear V cannot bend in);
 //! 6. *drive* — w1..w3 forward, the clamped front V pulls the robot into the bend.
 //!
-//! An aligned robot skips phases 1 and 2. Before a climbing bend phase 6 is *clamp rear*
+//! A front V that does not grip within a time limit is opened and clamped again; a pull that
+//! stops making progress re-clamps the front V and pulls again. An aligned robot skips
+//! phases 1 and 2. Before a climbing bend phase 6 is *clamp rear*
 //! instead (J4, J5 back to their hold angles), the whole robot now apex inward: Clamp Drive
 //! takes such a bend. Re-activated for the same bend, it goes on where
 //! it stopped; after another skill ran in between, it starts over.
 
 use super::sensing::{sense, Sensed};
 use super::{
-    open_speed, world, Joints, TurnState, ALIGNED_BELOW, ALIGN_ABOVE, CLAMP_SPEED, PHASE_TIMEOUT,
-    STRAIGHT,
+    open_speed, world, Joints, TurnState, ALIGNED_BELOW, ALIGN_ABOVE, CLAMP_SPEED, CLAMP_TIMEOUT,
+    PHASE_TIMEOUT, STRAIGHT,
 };
+use crate::handoff;
 use crate::policy::{Command, Context, Policy, PolicyError};
 use crate::skill::Skill;
 use rapier3d::math::Real;
@@ -51,7 +54,16 @@ fn climbing(st: &State, s: &Sensed) -> bool {
     s.bends.get(st.bend).is_some_and(|b| b.climbing)
 }
 
-fn next_phase(st: &State, target_j3: Real, s: &Sensed) -> Option<Phase> {
+/// Whether the robot is lined up for the climbing bend being turned into (Enter Turn's goal
+/// there).
+fn lined_up(st: &State, s: &Sensed) -> bool {
+    s.bends
+        .get(st.bend)
+        .is_some_and(|b| handoff::goal_reached(Skill::EnterTurn, s, b))
+}
+
+/// The phase after this step's, if it changes; `outer_clamp` is J1's clamp angle in this pipe.
+fn next_phase(st: &State, target_j3: Real, outer_clamp: Real, s: &Sensed) -> Option<Phase> {
     let q = &s.joints;
     let timed_out = st.steps >= PHASE_TIMEOUT;
     match st.phase {
@@ -61,7 +73,14 @@ fn next_phase(st: &State, target_j3: Real, s: &Sensed) -> Option<Phase> {
         Phase::Rotate if (q[2] - target_j3).abs() < ALIGNED_BELOW || timed_out => {
             Some(Phase::ClampFront)
         }
-        Phase::ClampFront if (s.clamped[0] && st.steps >= 6) || timed_out => Some(Phase::OpenRear),
+        Phase::ClampFront
+            if (s.grips(0, outer_clamp) && st.steps >= 6)
+                || (timed_out && s.pressed[0] && s.pressed[1]) =>
+        {
+            Some(Phase::OpenRear)
+        }
+        // The front V did not grip: open it and clamp again.
+        Phase::ClampFront if st.steps >= CLAMP_TIMEOUT => Some(Phase::OpenFront),
         Phase::OpenRear if (q[3].abs() < STRAIGHT && q[4].abs() < STRAIGHT) || timed_out => {
             Some(Phase::AlignRear)
         }
@@ -69,6 +88,8 @@ fn next_phase(st: &State, target_j3: Real, s: &Sensed) -> Option<Phase> {
             Some(Phase::ClampRear)
         }
         Phase::AlignRear if q[2].abs() < ALIGNED_BELOW || timed_out => Some(Phase::Drive),
+        // Lined up for a climbing bend and clamped, but not apex inward yet: turn again.
+        Phase::ClampRear if st.steps >= CLAMP_TIMEOUT && !lined_up(st, s) => Some(Phase::OpenFront),
         _ => None,
     }
 }
@@ -84,6 +105,7 @@ impl Policy for EnterTurn {
 
     fn act(&mut self, ctx: &Context) -> Result<Command, PolicyError> {
         let w = world(ctx)?;
+        let j = Joints::new(w);
         let s = sense(w);
         let misaligned = s.front_roll_error.is_some_and(|e| e.abs() > ALIGN_ABOVE);
         let (mut st, fresh) = State::resume(self.state, ctx, &s, || {
@@ -96,11 +118,16 @@ impl Policy for EnterTurn {
         if fresh {
             self.target_j3 = s.joints[2];
         }
-        let next = next_phase(&st, self.target_j3, &s);
+        let stuck = st.stuck(&s, st.phase == Phase::Drive);
+        // A stuck pull re-clamps the front V (pulled out of shape by its wheels) and pulls again.
+        let next = if stuck {
+            Some(Phase::ClampFront)
+        } else {
+            next_phase(&st, self.target_j3, j.clamp().0, &s)
+        };
         if st.advance(ctx, &s, next) && st.phase == Phase::Rotate {
             self.target_j3 = s.joints[2] - s.front_roll_error.unwrap_or(0.0);
         }
-        let j = Joints::new(w);
         let (outer_hold, inner_hold) = j.hold();
         let q = &s.joints;
         let mut a = [0.0; 12];

@@ -9,16 +9,19 @@
 //! 5. *drive* — w4..w6 forward, the clamped rear V pushes itself through the bend; once the
 //!    tail wheel has left the bend the rear V takes its straight-pipe clamp shape.
 //!
-//! A rear V already in line skips phases 1 and 2. Re-activated for the same bend, it goes on
+//! A rear V that does not grip within a time limit is opened and clamped again; a push that
+//! stops making progress re-clamps the rear V and pushes again. A rear V already in line
+//! skips phases 1 and 2. Re-activated for the same bend, it goes on
 //! where it stopped; after another skill ran in between, it starts over.
 
 use super::sensing::{sense, Sensed};
 use super::{
     clamp_speed, open_speed, world, Joints, TurnState, ALIGNED_BELOW, ALIGN_ABOVE, CLAMP_SPEED,
-    EXIT_J4, PHASE_TIMEOUT, STRAIGHT,
+    CLAMP_TIMEOUT, PHASE_TIMEOUT, STRAIGHT,
 };
 use crate::policy::{Command, Context, Policy, PolicyError};
 use crate::skill::Skill;
+use rapier3d::math::Real;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Phase {
@@ -37,7 +40,8 @@ pub struct ExitTurn {
 
 type State = TurnState<Phase>;
 
-fn next_phase(st: &State, s: &Sensed) -> Option<Phase> {
+/// The phase after this step's, if it changes; `outer_clamp` is J5's clamp angle in this pipe.
+fn next_phase(st: &State, outer_clamp: Real, s: &Sensed) -> Option<Phase> {
     let q = &s.joints;
     let timed_out = st.steps >= PHASE_TIMEOUT;
     match st.phase {
@@ -45,7 +49,14 @@ fn next_phase(st: &State, s: &Sensed) -> Option<Phase> {
             Some(Phase::AlignRear)
         }
         Phase::AlignRear if q[2].abs() < ALIGNED_BELOW || timed_out => Some(Phase::ClampRear),
-        Phase::ClampRear if (s.clamped[1] && st.steps >= 6) || timed_out => Some(Phase::OpenFront),
+        Phase::ClampRear
+            if (s.grips(1, outer_clamp) && st.steps >= 6)
+                || (timed_out && s.pressed[5] && s.pressed[4]) =>
+        {
+            Some(Phase::OpenFront)
+        }
+        // The rear V did not grip: open it and clamp again.
+        Phase::ClampRear if st.steps >= CLAMP_TIMEOUT => Some(Phase::OpenRear),
         Phase::OpenFront if (q[0].abs() < STRAIGHT && q[1].abs() < STRAIGHT) || timed_out => {
             Some(Phase::Drive)
         }
@@ -71,6 +82,7 @@ impl Policy for ExitTurn {
 
     fn act(&mut self, ctx: &Context) -> Result<Command, PolicyError> {
         let w = world(ctx)?;
+        let j = Joints::new(w);
         let s = sense(w);
         let (mut st, _) = State::resume(self.state, ctx, &s, || {
             if s.joints[2].abs() > ALIGN_ABOVE {
@@ -80,9 +92,14 @@ impl Policy for ExitTurn {
             }
         });
         // Only the first phase holds J3, so the hold taken at each phase change is the start's.
-        let next = next_phase(&st, &s);
+        let stuck = st.stuck(&s, st.phase == Phase::Drive);
+        // A stuck push re-clamps the rear V and pushes again.
+        let next = if stuck {
+            Some(Phase::ClampRear)
+        } else {
+            next_phase(&st, j.clamp().0, &s)
+        };
         st.advance(ctx, &s, next);
-        let j = Joints::new(w);
         let (outer_hold, inner_hold) = j.hold();
         let q = &s.joints;
         let mut a = [0.0; 12];
@@ -104,7 +121,7 @@ impl Policy for ExitTurn {
             a[9] = j.bend(inner_hold);
             a[10] = clamp_speed(q[4], outer_hold);
         } else {
-            a[9] = j.bend(EXIT_J4);
+            a[9] = j.bend(j.exit_j4());
             a[10] = CLAMP_SPEED;
         }
         a[11] = j.camera(0.0);

@@ -1,4 +1,4 @@
-//! The rule-based master: picks the skill [`super::rule_after`] calls for.
+//! The rule-based master: picks the skill [`crate::handoff::rule_after`] calls for.
 
 use super::sensing::sense;
 use crate::executor::Master;
@@ -18,7 +18,7 @@ impl Master for ScriptedMaster {
     }
 
     fn choose(&mut self, ctx: &Context) -> Result<Skill, PolicyError> {
-        let skill = super::rule_after(&sense(super::world(ctx)?), self.last);
+        let skill = crate::handoff::rule_after(&sense(super::world(ctx)?), self.last);
         self.last = Some(skill);
         Ok(skill)
     }

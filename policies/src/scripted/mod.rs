@@ -20,27 +20,32 @@ pub use exit_turn::ExitTurn;
 pub use master::ScriptedMaster;
 
 use crate::executor::Hierarchical;
+use crate::handoff;
 use crate::policy::{Context, Policy, PolicyError};
 use crate::skill::Skill;
 use pirate_sim::robot::actuators::position_action;
 use pirate_sim::robot::RobotParams;
 use pirate_sim::world::World;
 use rapier3d::math::Real;
-use sensing::{Bend, Sensed};
+use sensing::Sensed;
 
 /// Speed (action units) at which a V closes to clamp; stalled on the wall it pushes.
 pub const CLAMP_SPEED: Real = 0.3;
 /// How far past its clamp angles a V is held in position mode, so it presses (rad).
 pub const HOLD_MARGIN: Real = 0.08;
-/// Enter Turn starts when the nose wheel is this close to the bend (m).
-pub const ENTER_BEFORE_M: Real = 0.05;
-/// Exit Turn starts when M3 is this far past the bend's end (m).
-pub const FRONT_CLEAR_M: Real = 0.05;
-/// The turn is over when the tail wheel is this far past the bend's end (m).
-pub const TAIL_CLEAR_M: Real = 0.08;
-/// J4 while the rear V clamps and drives through a bend (rad): wider than the straight-pipe
-/// clamp angle so the tail wheel reaches the inner wall of a sharp bend.
-pub const EXIT_J4: Real = 0.785;
+/// How much further than its straight-pipe clamp angle J4 closes while the rear V clamps and
+/// drives through a bend (rad), so the tail wheel reaches the inner wall of a sharp bend (in
+/// 100 mm pipe: 0.785 rad).
+pub const EXIT_J4_EXTRA: Real = 0.24;
+/// Pipe diameter (m) above which J4 closes further still while the rear V drives through a
+/// bend: in wider pipe the rear V pushes up a sharp bend only if its tail wheel reaches
+/// the wall, which takes a more folded V (measured on development seeds of
+/// `dynamic-diameters`: at 115 mm an extra 0.24 rad leaves it stuck, 0.6 takes it through).
+pub const EXIT_J4_FROM_D: Real = 0.1;
+/// How much further J4 closes per metre of diameter above [`EXIT_J4_FROM_D`] (rad/m).
+pub const EXIT_J4_PER_M: Real = 24.0;
+/// The most J4 closes past its clamp angle in a bend (rad).
+pub const EXIT_J4_MAX_EXTRA: Real = 0.6;
 
 /// Roll or J3 error above which a half is turned into line first (rad, ~4°).
 const ALIGN_ABOVE: Real = 0.07;
@@ -48,137 +53,22 @@ const ALIGN_ABOVE: Real = 0.07;
 const ALIGNED_BELOW: Real = 0.035;
 /// Joint angle below which a joint counts as straight (rad).
 const STRAIGHT: Real = 0.08;
-/// Steps after which a turn phase moves on even if its condition has not been seen.
+/// Steps after which a turn phase that only moves joints moves on even if its condition has
+/// not been seen.
 const PHASE_TIMEOUT: u32 = 40;
-
-/// Slack (m) by which the robot may slip back across a rule's threshold before the running
-/// skill gives way: without it a few millimetres of slip while a V re-clamps flip the
-/// master between neighbouring skills.
-const RULE_SLACK: Real = 0.05;
-
-/// Roll error above which the front is turned apex inward before a climbing bend (rad,
-/// ~20°); Clamp Drive takes the bend with less.
-const ALIGN_CLIMB_ABOVE: Real = 0.35;
-
-/// Whether an Enter Turn lining up for a climbing bend is done: both halves in line (J3
-/// near zero), both Vs pressing their outer and apex wheels on the wall again (in vertical
-/// pipe the middle wheels often hang free), the apex within [`ALIGN_CLIMB_ABOVE`] of inward.
-fn climb_aligned(s: &Sensed) -> bool {
-    let p = &s.pressed;
-    p[0] && p[1]
-        && p[4]
-        && p[5]
-        && s.joints[2].abs() < ALIGN_CLIMB_ABOVE
-        && s.front_roll_error
-            .is_some_and(|e| e.abs() < ALIGN_CLIMB_ABOVE)
-}
-
-/// Arclength thresholds of the rules (m), and whether an Enter Turn aligning for a climbing
-/// bend is held until it is done.
-#[derive(Clone, Copy, Debug)]
-struct Thresholds {
-    enter_before: Real,
-    front_clear: Real,
-    tail_clear: Real,
-    /// How close the nose must be to the next bend for the focus to move on to it.
-    focus_before: Real,
-    aligning: bool,
-}
-
-const THRESHOLDS: Thresholds = Thresholds {
-    enter_before: ENTER_BEFORE_M,
-    front_clear: FRONT_CLEAR_M,
-    tail_clear: TAIL_CLEAR_M,
-    focus_before: ENTER_BEFORE_M,
-    aligning: false,
-};
-
-impl Thresholds {
-    /// The thresholds loosened by [`RULE_SLACK`] in favour of `skill`, so that it keeps
-    /// running until the robot is clearly out of its stretch.
-    fn favouring(skill: Skill) -> Self {
-        let mut t = THRESHOLDS;
-        match skill {
-            Skill::ClampDrive => {
-                t.tail_clear -= RULE_SLACK;
-                t.focus_before += RULE_SLACK;
-            }
-            Skill::EnterTurn => {
-                t.enter_before += RULE_SLACK;
-                t.focus_before += RULE_SLACK;
-                t.aligning = true;
-            }
-            Skill::ExitTurn => t.front_clear -= RULE_SLACK,
-        }
-        t
-    }
-
-    /// The skill these thresholds call for.
-    /// The bend the rules work on: the first one the tail has not cleared, or the next one
-    /// when bends follow closer than the robot is long and the front, through the first,
-    /// is already at the next (the turn into it then pulls the rear through both).
-    fn focus(&self, s: &Sensed) -> Option<Bend> {
-        let b = s.bend_ahead_of_tail(self.tail_clear)?;
-        let next = s.bends.get(b.index + 1).copied();
-        Some(match next {
-            Some(n)
-                if s.module_s[2] > b.s_end + self.front_clear
-                    && s.nose_s >= n.s_start - self.focus_before =>
-            {
-                n
-            }
-            _ => b,
-        })
-    }
-
-    fn rule(&self, s: &Sensed) -> Skill {
-        let Some(b) = self.focus(s) else {
-            return Skill::ClampDrive;
-        };
-        if b.climbing {
-            let near = s.nose_s >= b.s_start - self.enter_before && s.nose_s < b.s_start;
-            let align = if self.aligning {
-                !climb_aligned(s)
-            } else {
-                s.front_roll_error
-                    .is_some_and(|e| e.abs() > ALIGN_CLIMB_ABOVE)
-            };
-            return if near && align {
-                Skill::EnterTurn
-            } else {
-                Skill::ClampDrive
-            };
-        }
-        if s.module_s[2] > b.s_end + self.front_clear {
-            Skill::ExitTurn
-        } else if s.nose_s >= b.s_start - self.enter_before {
-            Skill::EnterTurn
-        } else {
-            Skill::ClampDrive
-        }
-    }
-}
-
-/// The skill the rules call for: Clamp Drive on straight pipe, Enter Turn from just before
-/// a bend until the front V is through, Exit Turn until the tail is through. A climbing
-/// bend is taken by Clamp Drive, after an Enter Turn that only lines the front V up apex
-/// inward if it is far off.
-pub fn rule(s: &Sensed) -> Skill {
-    THRESHOLDS.rule(s)
-}
-
-/// The rules with hysteresis: `running` goes on while the loosened rules still call for it.
-pub fn rule_after(s: &Sensed, running: Option<Skill>) -> Skill {
-    match running {
-        Some(skill) if Thresholds::favouring(skill).rule(s) == skill => skill,
-        _ => rule(s),
-    }
-}
+/// Steps a clamping phase waits for its V to grip before it opens it and tries again: a V
+/// closes from straight to its clamp angles in under 3 s at [`CLAMP_SPEED`].
+const CLAMP_TIMEOUT: u32 = 80;
+/// A driving phase that has not moved the robot on by [`STUCK_PROGRESS_M`] in this many steps
+/// is stuck: the turn re-clamps and tries again.
+const STUCK_STEPS: u32 = 60;
+/// Progress (m) that counts as moving on, for [`STUCK_STEPS`].
+const STUCK_PROGRESS_M: Real = 0.01;
 
 /// Index of the bend a turn is working on (the rules' focus), so a re-activated turn skill
 /// can tell whether it is still on the same bend.
 fn turn_bend(s: &Sensed) -> usize {
-    THRESHOLDS.focus(s).map_or(usize::MAX, |b| b.index)
+    handoff::focus(s).map_or(usize::MAX, |b| b.index)
 }
 
 /// Whether a turn skill last acted on the step just before this one: it then goes on with
@@ -200,11 +90,18 @@ struct TurnState<P> {
     steps: u32,
     /// J3 when the current phase began, held while a half opens.
     hold_j3: Real,
+    /// The furthest nose arclength of the current driving phase (m).
+    best_s: Real,
+    /// Steps since the nose last gained on `best_s`.
+    since_best: u32,
 }
 
 impl<P: Copy> TurnState<P> {
-    /// The state this step goes on from: `kept`, if it is for the same bend and the skill
-    /// acted on the step before; otherwise a fresh one in phase `first` (then `true`).
+    /// The state this step goes on from: `kept`, if the skill acted on the step before and
+    /// the rules' focus has not moved on to a later bend (a focus that falls back to the
+    /// bend before, as the robot slips a few millimetres across the threshold between two
+    /// close bends, does not restart the turn); otherwise a fresh one in phase `first` (then
+    /// `true`).
     fn resume(
         kept: Option<Self>,
         ctx: &Context,
@@ -213,7 +110,7 @@ impl<P: Copy> TurnState<P> {
     ) -> (Self, bool) {
         let bend = turn_bend(s);
         match kept {
-            Some(st) if st.bend == bend && continues(ctx, st.last_step) => (st, false),
+            Some(st) if bend <= st.bend && continues(ctx, st.last_step) => (st, false),
             _ => (
                 Self {
                     bend,
@@ -221,10 +118,24 @@ impl<P: Copy> TurnState<P> {
                     phase: first(),
                     steps: 0,
                     hold_j3: s.joints[2],
+                    best_s: s.nose_s,
+                    since_best: 0,
                 },
                 true,
             ),
         }
+    }
+
+    /// Whether a driving phase is stuck: the nose has not gained [`STUCK_PROGRESS_M`] on its
+    /// furthest point for [`STUCK_STEPS`] steps. Counts only while `driving`.
+    fn stuck(&mut self, s: &Sensed, driving: bool) -> bool {
+        if !driving || s.nose_s > self.best_s + STUCK_PROGRESS_M {
+            self.best_s = s.nose_s;
+            self.since_best = 0;
+            return false;
+        }
+        self.since_best += 1;
+        self.since_best >= STUCK_STEPS
     }
 
     /// Records this step and moves to phase `next`, if any (its step count restarts and J3 is
@@ -236,17 +147,20 @@ impl<P: Copy> TurnState<P> {
             self.phase = p;
             self.steps = 0;
             self.hold_j3 = s.joints[2];
+            self.best_s = s.nose_s;
+            self.since_best = 0;
         }
         self.steps += 1;
         changed
     }
 }
 
-/// A scripted skill's end condition: the rules (with hysteresis) call for another skill.
+/// A scripted skill's end condition: the rules of [`handoff`] (with hysteresis) call for
+/// another skill.
 fn rule_moves_on(ctx: &Context, skill: Skill) -> bool {
     ctx.env
         .world()
-        .is_some_and(|w| rule_after(&sensing::sense(w), Some(skill)) != skill)
+        .is_some_and(|w| handoff::rule_after(&sensing::sense(w), Some(skill)) != skill)
 }
 
 /// The agent `scripted`: the rule-based master over the three scripted skills.
@@ -301,8 +215,20 @@ impl<'a> Joints<'a> {
 
     /// Straight-pipe clamp angles (outer, inner) plus the hold margin.
     fn hold(&self) -> (Real, Real) {
-        let (outer, inner) = self.p.clamp_angles(self.diameter).unwrap_or((0.9, 0.5));
+        let (outer, inner) = self.clamp();
         (outer + HOLD_MARGIN, inner + HOLD_MARGIN)
+    }
+
+    /// Straight-pipe clamp angles (outer, inner) of this pipe's diameter.
+    fn clamp(&self) -> (Real, Real) {
+        self.p.clamp_angles(self.diameter).unwrap_or((0.9, 0.5))
+    }
+
+    /// J4 while the rear V clamps and drives through a bend: [`EXIT_J4_EXTRA`] past its
+    /// straight clamp angle, more in pipe wider than [`EXIT_J4_FROM_D`].
+    fn exit_j4(&self) -> Real {
+        let wider = (self.diameter - EXIT_J4_FROM_D).max(0.0);
+        self.clamp().1 + (EXIT_J4_EXTRA + EXIT_J4_PER_M * wider).min(EXIT_J4_MAX_EXTRA)
     }
 }
 
@@ -337,4 +263,75 @@ fn phase_name<P: std::fmt::Debug>(phase: &P) -> String {
         out.extend(c.to_lowercase());
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A robot at rest with its nose at `nose` (m), every wheel pressing, Vs at `joints`.
+    fn sensed(nose: Real, joints: [Real; 6], speeds: [Real; 6]) -> Sensed {
+        Sensed {
+            module_s: [nose; 6],
+            nose_s: nose,
+            tail_s: nose - 0.55,
+            joints,
+            speeds,
+            clamped: [false; 2],
+            pressed: [true, true, false, false, true, true],
+            bends: Vec::new(),
+            front_roll_error: None,
+        }
+    }
+
+    fn state(nose: Real) -> TurnState<u8> {
+        TurnState {
+            bend: 0,
+            last_step: 0,
+            phase: 0,
+            steps: 0,
+            hold_j3: 0.0,
+            best_s: nose,
+            since_best: 0,
+        }
+    }
+
+    #[test]
+    fn a_drive_that_stops_gaining_is_stuck_and_one_that_moves_is_not() {
+        let mut st = state(1.0);
+        let still = sensed(1.0, [0.0; 6], [0.0; 6]);
+        assert!((0..STUCK_STEPS - 1).all(|_| !st.stuck(&still, true)));
+        assert!(
+            st.stuck(&still, true),
+            "no progress for {STUCK_STEPS} steps"
+        );
+        let mut st = state(1.0);
+        for k in 0..3 * STUCK_STEPS {
+            let moving = sensed(1.0 + 0.002 * k as Real, [0.0; 6], [0.0; 6]);
+            assert!(
+                !st.stuck(&moving, true),
+                "2 mm per step is progress (step {k})"
+            );
+        }
+        let mut st = state(1.0);
+        assert!(
+            (0..3 * STUCK_STEPS).all(|_| !st.stuck(&still, false)),
+            "only driving counts"
+        );
+    }
+
+    #[test]
+    fn a_v_grips_with_outer_and_apex_wheels_once_its_outer_joint_stops_or_closes() {
+        let outer_clamp = 1.0;
+        let closing = sensed(1.0, [0.5, 0.5, 0.0, 0.5, 0.5, 0.0], [0.4; 6]);
+        assert!(!closing.grips(0, outer_clamp) && !closing.grips(1, outer_clamp));
+        let stopped = sensed(1.0, [0.5, 0.5, 0.0, 0.5, 0.5, 0.0], [0.0; 6]);
+        assert!(stopped.grips(0, outer_clamp) && stopped.grips(1, outer_clamp));
+        let closed = sensed(1.0, [0.9, 0.5, 0.0, 0.5, 0.9, 0.0], [0.4; 6]);
+        assert!(closed.grips(0, outer_clamp) && closed.grips(1, outer_clamp));
+        let mut lifted = stopped.clone();
+        lifted.pressed[0] = false;
+        lifted.pressed[4] = false;
+        assert!(!lifted.grips(0, outer_clamp) && !lifted.grips(1, outer_clamp));
+    }
 }

@@ -9,8 +9,10 @@ use pirate_sim::sensors::readings;
 use pirate_sim::world::World;
 use rapier3d::math::{Real, Vector};
 
-/// A bend counts as climbing when its entry tangent points up by more than this (cos 45°).
-pub const CLIMBING_ABOVE: Real = 0.7;
+/// A bend counts as climbing when the z component of its entry tangent is above this (the pipe
+/// into it rises at more than 53°): a 45° incline is turned like level pipe, which takes it
+/// more often than Clamp Drive does.
+pub const CLIMBING_ABOVE: Real = 0.8;
 
 /// A bend of the network, as the experts plan around it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -57,6 +59,8 @@ pub struct Sensed {
     pub tail_s: Real,
     /// Joint angles J1..J6 (rad).
     pub joints: [Real; 6],
+    /// Joint speeds J1..J6 (rad/s).
+    pub speeds: [Real; 6],
     /// Whether the front and the rear V press all their wheels on the wall.
     pub clamped: [bool; 2],
     /// Whether each wheel w1..w6 presses on the wall.
@@ -78,6 +82,7 @@ pub fn sense(world: &World) -> Sensed {
     let nose_s = s_of(handles.wheels[0]);
     let tail_s = s_of(handles.wheels[5]);
     let joints = readings::joint_positions(world);
+    let speeds = readings::joint_speeds(world);
     let forces = readings::wheel_normal_forces(world);
     let clamped = readings::clamp_state(&forces);
     let pressed = forces.map(|f| f > readings::CONTACT_THRESHOLD_N);
@@ -91,6 +96,7 @@ pub fn sense(world: &World) -> Sensed {
         nose_s,
         tail_s,
         joints,
+        speeds,
         clamped,
         pressed,
         bends,
@@ -113,7 +119,24 @@ pub fn roll_error(world: &World, bend: &Bend) -> Real {
     z.cross(target).dot(t).atan2(z.dot(target))
 }
 
+/// A joint turning slower than this (rad/s) has stopped: stalled on the wall or at its target.
+pub const STOPPED_BELOW: Real = 0.05;
+/// How far short of its clamp angle (rad) a V's outer joint may stop and the V still grip.
+pub const GRIP_TOLERANCE: Real = 0.15;
+
 impl Sensed {
+    /// Whether the front (`v` = 0) or rear (1) V grips the wall: all three wheels press, or its
+    /// outer and apex wheels press and its outer joint (J1 or J5) has stopped closing or is
+    /// within [`GRIP_TOLERANCE`] of `outer_clamp`, the outer clamp angle of the pipe (the middle
+    /// wheel of a gripping V hangs free in vertical pipe, or when J3 has turned the two Vs'
+    /// planes apart).
+    pub fn grips(&self, v: usize, outer_clamp: Real) -> bool {
+        let (outer_wheel, apex_wheel, joint) = if v == 0 { (0, 1, 0) } else { (5, 4, 4) };
+        let closed = self.joints[joint].abs() > outer_clamp - GRIP_TOLERANCE
+            || self.speeds[joint].abs() < STOPPED_BELOW;
+        self.clamped[v] || (self.pressed[outer_wheel] && self.pressed[apex_wheel] && closed)
+    }
+
     /// The first bend the tail has not yet cleared by `margin` metres.
     pub fn bend_ahead_of_tail(&self, margin: Real) -> Option<Bend> {
         self.bends

@@ -1,0 +1,249 @@
+//! Where each skill's stretch begins and ends: the one definition of the hand-offs between
+//! Clamp Drive, Enter Turn and Exit Turn, read by the rule-based master, by the scripted
+//! skills' end conditions and by the learning environments' skill episodes.
+//!
+//! For the bend the rules work on (their *focus*): Clamp Drive's goal is the nose wheel
+//! [`ENTER_BEFORE_M`] from the bend, where Enter Turn takes over; Enter Turn's goal is M3
+//! [`FRONT_CLEAR_M`] past the bend's end (the front V through), where Exit Turn takes over;
+//! Exit Turn's goal is the tail wheel [`TAIL_CLEAR_M`] past it, where the focus moves to the
+//! next bend and Clamp Drive takes over. A climbing bend (out of a vertical section) is taken
+//! by Clamp Drive, after an Enter Turn that lines the robot up apex inward if it is far off;
+//! that Enter Turn's goal is being lined up. All of it reads privileged state ([`Sensed`]).
+
+use crate::scripted::sensing::{Bend, Sensed};
+use crate::skill::Skill;
+use rapier3d::math::Real;
+
+/// Enter Turn starts when the nose wheel is this close to the bend (m).
+pub const ENTER_BEFORE_M: Real = 0.05;
+/// Exit Turn starts when M3 is this far past the bend's end (m).
+pub const FRONT_CLEAR_M: Real = 0.05;
+/// The turn is over when the tail wheel is this far past the bend's end (m).
+pub const TAIL_CLEAR_M: Real = 0.08;
+
+/// Slack (m) by which the robot may slip back across a rule's threshold before the running
+/// skill gives way: without it a few millimetres of slip while a V re-clamps flip the
+/// master between neighbouring skills.
+const RULE_SLACK: Real = 0.05;
+
+/// How far (m) the robot may slip down while an Enter Turn lines it up for a climbing bend
+/// before the rules give up on the alignment: a V re-clamping in vertical pipe slides a few
+/// centimetres.
+const CLIMB_SLACK: Real = 0.15;
+
+/// Roll error above which the front is turned apex inward before a climbing bend (rad,
+/// ~20°); Clamp Drive takes the bend with less.
+const ALIGN_CLIMB_ABOVE: Real = 0.35;
+
+/// Whether an Enter Turn lining up for a climbing bend is done: both halves in line (J3
+/// near zero), both Vs pressing their outer and apex wheels on the wall again (in vertical
+/// pipe the middle wheels often hang free), the apex within [`ALIGN_CLIMB_ABOVE`] of inward.
+fn climb_aligned(s: &Sensed) -> bool {
+    let p = &s.pressed;
+    p[0] && p[1]
+        && p[4]
+        && p[5]
+        && s.joints[2].abs() < ALIGN_CLIMB_ABOVE
+        && s.front_roll_error
+            .is_some_and(|e| e.abs() < ALIGN_CLIMB_ABOVE)
+}
+
+/// Arclength thresholds of the rules (m), and whether an Enter Turn aligning for a climbing
+/// bend is held until it is done.
+#[derive(Clone, Copy, Debug)]
+struct Thresholds {
+    enter_before: Real,
+    front_clear: Real,
+    tail_clear: Real,
+    /// How close the nose must be to the next bend for the focus to move on to it.
+    focus_before: Real,
+    aligning: bool,
+}
+
+const THRESHOLDS: Thresholds = Thresholds {
+    enter_before: ENTER_BEFORE_M,
+    front_clear: FRONT_CLEAR_M,
+    tail_clear: TAIL_CLEAR_M,
+    focus_before: ENTER_BEFORE_M,
+    aligning: false,
+};
+
+impl Thresholds {
+    /// The thresholds loosened by [`RULE_SLACK`] in favour of `skill`, so that it keeps
+    /// running until the robot is clearly out of its stretch.
+    fn favouring(skill: Skill) -> Self {
+        let mut t = THRESHOLDS;
+        match skill {
+            Skill::ClampDrive => {
+                t.tail_clear -= RULE_SLACK;
+                t.focus_before += RULE_SLACK;
+            }
+            Skill::EnterTurn => {
+                t.enter_before += RULE_SLACK;
+                t.focus_before += RULE_SLACK;
+                t.aligning = true;
+            }
+            Skill::ExitTurn => t.front_clear -= RULE_SLACK,
+        }
+        t
+    }
+
+    /// The bend the rules work on: the first one the tail has not cleared, or the next one
+    /// when bends follow closer than the robot is long and the front, through the first,
+    /// is already at the next (the turn into it then pulls the rear through both).
+    fn focus(&self, s: &Sensed) -> Option<Bend> {
+        let b = s.bend_ahead_of_tail(self.tail_clear)?;
+        let next = s.bends.get(b.index + 1).copied();
+        Some(match next {
+            Some(n) if self.front_through(s, &b) && s.nose_s >= n.s_start - self.focus_before => n,
+            _ => b,
+        })
+    }
+
+    /// Clamp Drive's goal: the nose at the bend.
+    fn at_bend(&self, s: &Sensed, b: &Bend) -> bool {
+        s.nose_s >= b.s_start - self.enter_before
+    }
+
+    /// Enter Turn's goal: the front V through the bend.
+    fn front_through(&self, s: &Sensed, b: &Bend) -> bool {
+        s.module_s[2] > b.s_end + self.front_clear
+    }
+
+    /// Exit Turn's goal: the tail through the bend.
+    fn tail_through(&self, s: &Sensed, b: &Bend) -> bool {
+        s.tail_s > b.s_end + self.tail_clear
+    }
+
+    /// Whether the robot, at a climbing bend `b`, needs an Enter Turn to line it up.
+    fn needs_climb_alignment(&self, s: &Sensed, b: &Bend) -> bool {
+        let slack = if self.aligning { CLIMB_SLACK } else { 0.0 };
+        let near = s.nose_s >= b.s_start - self.enter_before - slack && s.nose_s < b.s_start;
+        let misaligned = if self.aligning {
+            !climb_aligned(s)
+        } else {
+            s.front_roll_error
+                .is_some_and(|e| e.abs() > ALIGN_CLIMB_ABOVE)
+        };
+        near && misaligned
+    }
+
+    /// The skill these thresholds call for.
+    fn rule(&self, s: &Sensed) -> Skill {
+        let Some(b) = self.focus(s) else {
+            return Skill::ClampDrive;
+        };
+        if b.climbing {
+            return if self.needs_climb_alignment(s, &b) {
+                Skill::EnterTurn
+            } else {
+                Skill::ClampDrive
+            };
+        }
+        if self.front_through(s, &b) {
+            Skill::ExitTurn
+        } else if self.at_bend(s, &b) {
+            Skill::EnterTurn
+        } else {
+            Skill::ClampDrive
+        }
+    }
+}
+
+/// The skill the rules call for: Clamp Drive on straight pipe, Enter Turn from just before
+/// a bend until the front V is through, Exit Turn until the tail is through. A climbing
+/// bend is taken by Clamp Drive, after an Enter Turn that only lines the front V up apex
+/// inward if it is far off.
+pub fn rule(s: &Sensed) -> Skill {
+    THRESHOLDS.rule(s)
+}
+
+/// The rules with hysteresis: `running` goes on while the loosened rules still call for it.
+pub fn rule_after(s: &Sensed, running: Option<Skill>) -> Skill {
+    match running {
+        Some(skill) if Thresholds::favouring(skill).rule(s) == skill => skill,
+        _ => rule(s),
+    }
+}
+
+/// The bend the rules work on (their focus), if any is left.
+pub fn focus(s: &Sensed) -> Option<Bend> {
+    THRESHOLDS.focus(s)
+}
+
+/// Whether `skill`, started with the rules' focus on `bend`, has done its part: Clamp Drive
+/// has brought the nose to the bend (or, at a climbing bend, the tail through it), Enter
+/// Turn the front V through it (or, at a climbing bend, the robot lined up), Exit Turn the
+/// tail through it. A skill episode of the learning work ends here with success.
+pub fn goal_reached(skill: Skill, s: &Sensed, bend: &Bend) -> bool {
+    let t = THRESHOLDS;
+    match skill {
+        Skill::ClampDrive if bend.climbing => t.tail_through(s, bend),
+        Skill::ClampDrive => t.at_bend(s, bend),
+        Skill::EnterTurn if bend.climbing => climb_aligned(s),
+        Skill::EnterTurn => t.front_through(s, bend),
+        Skill::ExitTurn => t.tail_through(s, bend),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rapier3d::math::Vector;
+
+    /// The robot, 0.55 m long, with its nose at `nose` (m), straight along a network with
+    /// one left bend from 1.0 to 1.3 m.
+    fn robot_at(nose: Real) -> Sensed {
+        let module_s = std::array::from_fn(|i| nose - 0.04 - 0.094 * i as Real);
+        Sensed {
+            module_s,
+            nose_s: nose,
+            tail_s: nose - 0.55,
+            joints: [0.0; 6],
+            speeds: [0.0; 6],
+            clamped: [true; 2],
+            pressed: [true; 6],
+            bends: vec![Bend {
+                index: 0,
+                s_start: 1.0,
+                s_end: 1.3,
+                inward: Vector::Y,
+                climbing: false,
+            }],
+            front_roll_error: Some(0.0),
+        }
+    }
+
+    #[test]
+    fn each_skill_hands_over_where_its_goal_is_reached() {
+        let bend = robot_at(0.0).bends[0];
+        let stretches = [
+            (0.90, Skill::ClampDrive),
+            (0.97, Skill::EnterTurn),
+            (1.60, Skill::ExitTurn),
+            (1.94, Skill::ClampDrive),
+        ];
+        for (nose, want) in stretches {
+            assert_eq!(rule(&robot_at(nose)), want, "nose at {nose} m");
+        }
+        let goal = |skill, nose| goal_reached(skill, &robot_at(nose), &bend);
+        assert!(!goal(Skill::ClampDrive, 0.90));
+        assert!(goal(Skill::ClampDrive, 0.97));
+        assert!(!goal(Skill::EnterTurn, 0.97));
+        assert!(goal(Skill::EnterTurn, 1.60));
+        assert!(!goal(Skill::ExitTurn, 1.60));
+        assert!(goal(Skill::ExitTurn, 1.94));
+        assert_eq!(focus(&robot_at(1.94)), None, "the bend is behind the tail");
+    }
+
+    #[test]
+    fn a_running_skill_keeps_going_across_a_small_slip() {
+        let s = robot_at(0.96);
+        assert_eq!(rule(&robot_at(0.94)), Skill::ClampDrive);
+        assert_eq!(rule(&s), Skill::EnterTurn);
+        assert_eq!(
+            rule_after(&robot_at(0.94), Some(Skill::EnterTurn)),
+            Skill::EnterTurn
+        );
+    }
+}

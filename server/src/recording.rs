@@ -1,17 +1,25 @@
-//! Rerun output of a session: every session is recorded (in memory, written to its `.rrd`
-//! file at each episode end and served whole, footer included, on download) and, when the
-//! server has a rerun address, streamed live to a rerun viewer. The pipe is logged once; each
-//! published frame logs the link and wheel poses, the depth image and the progress and reward
-//! scalars on the `sim_time` and `step` timelines; skill switches and episode ends are text.
+//! Rerun output of a session: each episode is recorded to its own `.rrd` file, streamed to
+//! disk by rerun's file sink as it runs, in chunks of [`BATCH_TICK`] of logging (rerun keeps
+//! only a small manifest entry per chunk in memory until the episode ends and writes it as the
+//! file's footer, which `rerun rrd verify` and random access need), and, when the server has a rerun address, the
+//! whole session is streamed live to a rerun viewer. The pipe is logged at each episode's
+//! start; each published frame logs the link and wheel poses, the depth image and the
+//! progress and reward scalars on the `sim_time` and `step` timelines; skill switches, resets
+//! and episode ends are text.
 
 use crate::protocol::{Frame, Scene};
 use glam::Vec3;
 use rerun::archetypes::{Boxes3D, DepthImage, LineStrips3D, Points3D, Scalars, TextLog};
 use rerun::datatypes::Quaternion;
-use rerun::external::re_log_encoding::EncodeError;
-use rerun::sink::MemorySinkStorage;
+use rerun::log::ChunkBatcherConfig;
+use rerun::sink::{FileSink, FileSinkError};
 use rerun::{RecordingStream, RecordingStreamBuilder, RecordingStreamError, TimeCell};
-use std::path::{Path, PathBuf};
+use std::path::Path;
+use std::time::Duration;
+
+/// How much logging an episode file's chunks gather (wall time): fewer, larger chunks keep the
+/// footer's manifest, held in memory until the episode ends, small.
+pub const BATCH_TICK: Duration = Duration::from_secs(2);
 
 /// Application id the recordings carry.
 const APP_ID: &str = "pirate-hrl";
@@ -21,24 +29,24 @@ const RING_POINTS: usize = 24;
 /// A ring every this many centerline points (1 cm apart): every 10 cm.
 const RING_EVERY: usize = 10;
 
-/// Why a session could not be recorded or its recording not be written.
+/// Why a session or an episode could not be recorded.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {
-    /// The recordings directory could not be created.
-    #[error("cannot create {}: {source}", dir.display())]
-    CreateDir {
-        /// The directory.
-        dir: PathBuf,
-        /// The operating system's reason.
-        source: std::io::Error,
-    },
-    /// rerun could not open the in-memory recording.
-    #[error("cannot record session {id}: {source}")]
+    /// rerun could not open a recording stream.
+    #[error("cannot record {id}: {source}")]
     Record {
-        /// The session id.
+        /// The session or episode id.
         id: String,
         /// rerun's reason.
         source: RecordingStreamError,
+    },
+    /// rerun could not create the episode's `.rrd` file.
+    #[error("cannot write the recording of {id}: {source}")]
+    File {
+        /// The episode id.
+        id: String,
+        /// rerun's reason.
+        source: FileSinkError,
     },
     /// rerun could not connect to the live viewer.
     #[error("cannot stream to the rerun viewer at {url}: {source}")]
@@ -48,92 +56,81 @@ pub enum RecordingError {
         /// rerun's reason.
         source: RecordingStreamError,
     },
-    /// The recording could not be encoded as `.rrd` bytes.
-    #[error("cannot encode the recording: {0}")]
-    Encode(#[from] EncodeError),
-    /// The `.rrd` file could not be written.
-    #[error("cannot write {}: {source}", path.display())]
-    Write {
-        /// The file.
-        path: PathBuf,
-        /// The operating system's reason.
-        source: std::io::Error,
-    },
 }
 
-/// The rerun streams of one session: its recording and, optionally, a live viewer.
-#[derive(Clone)]
+/// The rerun streams of one session: the running episode's file and, optionally, a live
+/// viewer.
 pub struct Recorder {
-    streams: Vec<RecordingStream>,
-    memory: MemorySinkStorage,
-    path: PathBuf,
+    live: Option<RecordingStream>,
+    episode: Option<RecordingStream>,
 }
 
 impl Recorder {
-    /// Starts recording session `id` to `path` (and streaming to `live`, a rerun gRPC url such
-    /// as `rerun+http://127.0.0.1:9876/proxy`), logging the pipe of `scene`.
-    pub fn start(
+    /// A recorder of session `id`, streaming it to `live` (a rerun gRPC url such as
+    /// `rerun+http://127.0.0.1:9876/proxy`) if given; episodes are recorded from
+    /// [`Recorder::begin_episode`] on.
+    pub fn new(id: &str, live: Option<&str>) -> Result<Self, RecordingError> {
+        let live = live
+            .map(|url| {
+                RecordingStreamBuilder::new(APP_ID)
+                    .recording_id(id)
+                    .connect_grpc_opts(url)
+                    .map_err(|source| RecordingError::Live {
+                        url: url.to_string(),
+                        source,
+                    })
+            })
+            .transpose()?;
+        Ok(Self {
+            live,
+            episode: None,
+        })
+    }
+
+    /// Starts recording episode `id` to the file `path` (ending the episode recorded before,
+    /// if any), logging the pipe of `scene`.
+    pub fn begin_episode(
+        &mut self,
         id: &str,
         path: &Path,
-        live: Option<&str>,
         scene: &Scene,
-    ) -> Result<Self, RecordingError> {
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).map_err(|source| RecordingError::CreateDir {
-                dir: dir.to_path_buf(),
-                source,
-            })?;
-        }
-        let (recording, memory) = RecordingStreamBuilder::new(APP_ID)
+    ) -> Result<(), RecordingError> {
+        self.end_episode();
+        let stream = RecordingStreamBuilder::new(APP_ID)
             .recording_id(id)
-            .memory()
+            .batcher_config(ChunkBatcherConfig {
+                flush_tick: BATCH_TICK,
+                flush_num_bytes: 4 * 1024 * 1024,
+                ..ChunkBatcherConfig::DEFAULT
+            })
+            .buffered()
             .map_err(|source| RecordingError::Record {
                 id: id.to_string(),
                 source,
             })?;
-        let mut streams = vec![recording];
-        if let Some(url) = live {
-            let stream = RecordingStreamBuilder::new(APP_ID)
-                .recording_id(id)
-                .connect_grpc_opts(url)
-                .map_err(|source| RecordingError::Live {
-                    url: url.to_string(),
-                    source,
-                })?;
-            streams.push(stream);
-        }
-        let r = Self {
-            streams,
-            memory,
-            path: path.to_path_buf(),
-        };
-        r.scene(scene);
-        Ok(r)
-    }
-
-    /// The `.rrd` file the recording is written to.
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
-    /// The whole recording so far as `.rrd` bytes (a complete file, footer included).
-    pub fn bytes(&self) -> Result<Vec<u8>, RecordingError> {
-        Ok(MemorySinkStorage::concat_memory_sinks_as_bytes(&[
-            &self.memory
-        ])?)
-    }
-
-    /// Writes the recording so far to its file.
-    pub fn save(&self) -> Result<(), RecordingError> {
-        let bytes = self.bytes()?;
-        std::fs::write(&self.path, bytes).map_err(|source| RecordingError::Write {
-            path: self.path.clone(),
+        let sink = FileSink::new(path).map_err(|source| RecordingError::File {
+            id: id.to_string(),
             source,
-        })
+        })?;
+        stream.set_sink(Box::new(sink));
+        self.episode = Some(stream);
+        self.scene(scene);
+        Ok(())
+    }
+
+    /// Ends the running episode's recording: everything logged is written to its file, and
+    /// the file is closed.
+    pub fn end_episode(&mut self) {
+        if let Some(stream) = self.episode.take() {
+            if let Err(e) = stream.flush_blocking() {
+                tracing::warn!("rerun flush failed: {e}");
+            }
+            stream.disconnect();
+        }
     }
 
     fn each(&self, f: impl Fn(&RecordingStream) -> rerun::RecordingStreamResult<()>) {
-        for s in &self.streams {
+        for s in self.episode.iter().chain(self.live.iter()) {
             if let Err(e) = f(s) {
                 tracing::warn!("rerun logging failed: {e}");
             }
@@ -188,18 +185,15 @@ impl Recorder {
         });
     }
 
-    /// Logs a text event (skill switch, episode end).
+    /// Logs a text event (skill switch, reset, episode end).
     pub fn event(&self, text: &str) {
         self.each(|s| s.log("events", &TextLog::new(text.to_string())));
     }
+}
 
-    /// Sends everything logged so far on to the sinks.
-    pub fn flush(&self) {
-        for s in &self.streams {
-            if let Err(e) = s.flush_blocking() {
-                tracing::warn!("rerun flush failed: {e}");
-            }
-        }
+impl Drop for Recorder {
+    fn drop(&mut self) {
+        self.end_episode();
     }
 }
 

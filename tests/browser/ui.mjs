@@ -4,14 +4,21 @@
 // view and records the trial, ending a study episode asks first (Esc cancels) and records it as
 // an aborted trial with its recording, the results page lists them with their recordings, the
 // mode filter and both CSVs (one row per trial), errors show the server's message, and at
-// 1280×720, 1024×700 and 800×900 no panel overlaps the 3D view, the view is wide enough, the
+// 1280×720, 1024×700, 800×900 and 1600×900 no panel overlaps the 3D view, the view is wide enough, the
 // page does not scroll sideways, the end-of-episode box leaves the view's toolbars free, and
 // Esc closes the end-of-episode box and the key help. The page takes the joint ranges and the contact threshold
 // from the scene message: a page whose scene is altered on the way shows and sends what the
 // altered scene says. Screenshots of every step go to the artifact directory. Any console
 // error, page error or failed request fails the test.
 //
-//   node tests/browser/ui.mjs http://127.0.0.1:PORT ARTIFACT_DIR
+// Then a finished scripted episode is replayed from the session list and from the results
+// page: scrubbed to the middle (the 3D view and the panels show that stored frame's values),
+// stepped frame by frame, jumped to a skill switch, played; its plots draw, and at the four
+// window sizes no panel overlaps the view. A scenario of the server's --scenarios directory
+// is listed and previewed. Screenshots of the live view, the replay and the plots also go to
+// DOCS_DIR when it is given (the README shows them from docs/screenshots/).
+//
+//   node tests/browser/ui.mjs http://127.0.0.1:PORT ARTIFACT_DIR [DOCS_DIR]
 //
 // Chromium: $PIRATE_CHROMIUM, else /usr/bin/chromium.
 
@@ -20,7 +27,7 @@ import { join } from "node:path";
 import { chromium } from "playwright-core";
 import { PNG } from "pngjs";
 
-const [base, artifacts] = process.argv.slice(2);
+const [base, artifacts, docs] = process.argv.slice(2);
 if (!base || !artifacts) {
   console.error("usage: node ui.mjs BASE_URL ARTIFACT_DIR");
   process.exit(2);
@@ -62,6 +69,27 @@ async function shot(page, name) {
   log(`screenshot ${file}`);
   return file;
 }
+
+/** Saves a screenshot of `target` (a page or a locator) as DOCS_DIR/NAME.png, when DOCS_DIR is given. */
+async function docShot(target, name) {
+  if (!docs) return;
+  mkdirSync(docs, { recursive: true });
+  await target.screenshot({ path: join(docs, `${name}.png`) });
+  log(`documentation screenshot ${join(docs, `${name}.png`)}`);
+}
+
+/** The element's own screenshot (scrolled into view) must be a picture, as in `assertDrawn`. */
+async function assertElementDrawn(page, selector, what, minColours) {
+  const png = PNG.sync.read(await page.locator(selector).screenshot());
+  const v = variety(png);
+  log(`${what}: ${v.colours} colours, ${(v.differing * 100).toFixed(0)}% of pixels drawn`);
+  if (v.colours < minColours || v.differing < 0.05) {
+    throw new Error(`${what} looks blank (${v.colours} colours, ${(v.differing * 100).toFixed(1)}% drawn)`);
+  }
+}
+
+/** Every plot's number of points (`data-points` of each `[data-plot]`). */
+const plotPoints = (page) => page.$$eval("[data-plot]", (els) => els.map((e) => Number(e.dataset.points)));
 
 /** How many distinct colours (quantised to 4 bits a channel) a decoded PNG has, and the share of pixels that differ from the first. */
 function variety(png) {
@@ -126,7 +154,7 @@ const overlaps = (a, b) => Math.min(a.right, b.right) - Math.max(a.left, b.left)
  * least 400 px wide (and half the window from 1024 px up), the page does not scroll sideways,
  * and the end-of-episode box, when shown, leaves the view's toolbars free.
  */
-async function checkLayout(page, width, height) {
+async function checkLayout(page, width, height, needBox = true) {
   const m = await page.evaluate(() => {
     const rect = (e) => {
       const r = e.getBoundingClientRect();
@@ -152,9 +180,9 @@ async function checkLayout(page, width, height) {
   const least = Math.min(width, Math.max(400, width >= 1024 ? width / 2 : 0));
   if (m.view.width < least || m.view.right > m.inner + 0.5) throw new Error(`${where} the 3D view is ${m.view.width} px wide (at least ${least}) ending at ${m.view.right}`);
   if (m.scroll > m.inner) throw new Error(`${where} the page is ${m.scroll} px wide: it scrolls sideways`);
-  if (!m.box) throw new Error(`${where} the end-of-episode box is not shown`);
+  if (needBox && !m.box) throw new Error(`${where} the end-of-episode box is not shown`);
   for (const bar of m.bars) {
-    if (overlaps(bar, m.box)) throw new Error(`${where} the end-of-episode box covers ${bar.name}`);
+    if (m.box && overlaps(bar, m.box)) throw new Error(`${where} the end-of-episode box covers ${bar.name}`);
   }
   log(`${where}: view ${m.view.width.toFixed(0)}×${m.view.height.toFixed(0)} px, panels ${m.panels.map((p) => `${p.name} ${p.width.toFixed(0)}×${p.height.toFixed(0)}`).join(", ")}`);
 }
@@ -180,6 +208,9 @@ async function endSession(page) {
   await waitUntil(page, "the session to end and its panels to clear", () =>
     document.getElementById("conn").textContent === "no session" && document.getElementById("steps").textContent === "—");
 }
+
+/** The window sizes whose layout is checked (800×900, with its tabs, last). */
+const LAYOUTS = [[1280, 720], [1024, 700], [1600, 900], [800, 900]];
 
 const browser = await chromium.launch({
   executablePath,
@@ -208,6 +239,11 @@ try {
   log(`agent progress ${p0.toFixed(2)} → ${p1.toFixed(2)} m`);
   await assertDrawn(page, "#view3d canvas", "3D view (follow camera)");
   await shot(page, "agent-follow");
+  await docShot(page, "live");
+  const livePoints = await plotPoints(page);
+  if (livePoints.length !== 5 || livePoints.some((n) => n < 2)) throw new Error(`the live plots are empty: ${livePoints}`);
+  await assertElementDrawn(page, '[data-plot="joints"] canvas', "live joint plot", 6);
+  log(`live plots: ${livePoints.join(", ")} points`);
   await page.click('#cameras button[data-cam="orbit"]');
   await page.click('#pipe-looks button[data-look="cutaway"]');
   await page.waitForTimeout(300);
@@ -241,12 +277,13 @@ try {
     throw new Error(`the wheels panel disagrees with the scene's contact threshold ${threshold} N: ${JSON.stringify(contacts)}`);
   }
   await page.keyboard.press("Digit2");
-  await page.keyboard.down("ArrowUp");
+  // Opening the rear V (closing may be stopped by its clamp, the V key's stop).
+  await page.keyboard.down("ArrowDown");
   await waitUntil(page, "J4 and J5 commanded by the arrow key", () => {
     const values = [...document.querySelectorAll("#commands b")].map((b) => b.textContent);
-    return values[9] === "1.00" && values[10] === "1.00";
+    return values[9] === "-1.00" && values[10] === "-1.00";
   }, null, 5000);
-  await page.keyboard.up("ArrowUp");
+  await page.keyboard.up("ArrowDown");
   await page.keyboard.press("KeyH");
   await page.locator("#help").waitFor({ state: "visible", timeout: 5000 });
   if ((await page.locator("#help-keys tr").count()) < 10) throw new Error("the key help is short");
@@ -462,7 +499,7 @@ try {
   await waitUntil(page, "the scenario list", () => document.querySelectorAll("#scenario option").length > 3);
   await startSession(page, { scenario: "straight-2m", controller: "agent:naive-drive", speed: 16 });
   await waitUntil(page, "the end-of-episode box", () => /Recorded as trial #\d+/.test(document.getElementById("trial-result").textContent), null, 30000);
-  for (const [width, height] of [[1280, 720], [1024, 700], [800, 900]]) {
+  for (const [width, height] of LAYOUTS) {
     await page.setViewportSize({ width, height });
     await page.waitForTimeout(400);
     await checkLayout(page, width, height);
@@ -483,6 +520,113 @@ try {
   log("Esc closed the end-of-episode box and the key help");
   await page.click('#panel-tabs button[data-tab="left"]');
   await endSession(page);
+  await page.setViewportSize({ width: 1440, height: 900 });
+
+  // 10. A scenario of the server's --scenarios directory is listed and previewed.
+  await page.selectOption("#scenario", "long-bend");
+  await page.click("#preview");
+  await waitUntil(page, "the preview of long-bend", () => document.getElementById("hud").textContent.startsWith("preview · long-bend"));
+  await assertDrawn(page, "#view3d canvas", "preview of long-bend");
+  await shot(page, "scenario-preview");
+
+  // 11. Replay: a finished scripted episode, opened from the session list.
+  const replayed = await startSession(page, { scenario: "straight-2m", controller: "agent:scripted", speed: 16 });
+  await waitUntil(page, "the scripted episode to end", () => /Recorded as trial #\d+/.test(document.getElementById("trial-result").textContent), null, 60000);
+  await page.keyboard.press("Escape");
+  await page.click("#refresh-sessions");
+  const replayButton = page.locator(".session-item", { has: page.locator(`b:text-is("${replayed}")`) }).locator('button:text-is("Replay")');
+  await replayButton.waitFor({ timeout: 10000 });
+  await replayButton.click();
+  await waitUntil(page, "the replay's first frame", () => document.getElementById("replay-card").dataset.frame === "0" && document.body.classList.contains("replaying"));
+  const replayId = (await page.locator("#replay-id").textContent()).trim();
+  const replayInfo = await (await page.request.get(`${base}/api/replays/${replayId}`)).json();
+  log(`replay ${replayId}: ${replayInfo.frames} frames, ${replayInfo.marks.length} marks, opened in ${await page.locator("#replay-card").getAttribute("data-opened-ms")} ms`);
+  if ((await page.locator("#new-session").isVisible()) || (await page.locator("#teleop-card").isVisible())) throw new Error("the replay shows the live session's cards");
+  const stored = async (i) => JSON.parse((await (await page.request.get(`${base}/api/replays/${replayId}/frames?from=${i}&count=1`)).text()).trim());
+  /** The replay shows stored frame `i`: the 3D view's front module and the panels hold its values. */
+  const showsFrame = async (i) => {
+    await waitUntil(page, `the replay at frame ${i}`, (k) => document.getElementById("replay-card").dataset.frame === String(k), i, 10000);
+    const f = await stored(i);
+    const shown = await page.evaluate(() => ({
+      steps: document.getElementById("steps").textContent,
+      progress: document.getElementById("progress").textContent,
+      j1: document.querySelectorAll("#joints tr")[1].cells[2].textContent,
+      w1: document.querySelectorAll("#wheels tr")[1].cells[2].textContent,
+      seq: document.getElementById("view3d").dataset.seq,
+      front: document.getElementById("view3d").dataset.front,
+      skill: document.getElementById("skill").textContent,
+    }));
+    const want = {
+      steps: String(f.steps),
+      progress: `${f.progress_m.toFixed(2)} / ${f.network_length_m.toFixed(2)} m`,
+      j1: `${((f.joints[0] * 180) / Math.PI).toFixed(1)}°`,
+      w1: f.wheel_speeds[0].toFixed(2),
+      seq: String(f.seq),
+      front: f.links[0].p.map((v) => v.toFixed(4)).join(","),
+      skill: f.skill || "—",
+    };
+    for (const k of Object.keys(want)) {
+      if (shown[k] !== want[k]) throw new Error(`replay frame ${i}: ${k} shows ${shown[k]}, the stored frame has ${want[k]}`);
+    }
+    return f;
+  };
+  const mid = Math.floor(replayInfo.frames / 2);
+  await page.$eval("#replay-scrub", (el, v) => {
+    el.value = String(v);
+    el.dispatchEvent(new Event("input"));
+  }, mid);
+  const midFrame = await showsFrame(mid);
+  log(`scrubbed to frame ${mid}: step ${midFrame.steps}, ${midFrame.progress_m.toFixed(3)} m, the view and panels agree`);
+  await page.click("#replay-fwd");
+  await page.click("#replay-fwd");
+  await showsFrame(mid + 2);
+  await page.click("#replay-back");
+  await showsFrame(mid + 1);
+  const switches = replayInfo.marks.filter((m) => m.kind === "skill");
+  const prior = switches.filter((m) => m.frame < mid + 1).pop();
+  if (!prior) throw new Error(`no skill switch before frame ${mid + 1}: ${JSON.stringify(replayInfo.marks)}`);
+  await page.click("#replay-prev-skill");
+  const switched = await showsFrame(prior.frame);
+  if (switched.skill !== prior.text) throw new Error(`the skill switch at frame ${prior.frame} shows ${switched.skill}, not ${prior.text}`);
+  log(`jumped to the skill switch at frame ${prior.frame} (${prior.text})`);
+  const series = await (await page.request.get(`${base}/api/replays/${replayId}/series?points=2000`)).json();
+  const replayPoints = await plotPoints(page);
+  if (replayPoints.some((n) => n !== series.frames.length || n < 2)) throw new Error(`the replay plots have ${replayPoints} points, the series ${series.frames.length}`);
+  await assertElementDrawn(page, '[data-plot="forces"] canvas', "replay wall-force plot", 6);
+  await page.selectOption("#replay-speed", "4");
+  await page.click("#replay-play");
+  await waitUntil(page, "the replay to play on", (k) => Number(document.getElementById("replay-card").dataset.frame) > k + 5, prior.frame, 20000);
+  await page.click("#replay-play");
+  log(`played to frame ${await page.locator("#replay-card").getAttribute("data-frame")}`);
+  await page.$eval("#replay-scrub", (el, v) => {
+    el.value = String(v);
+    el.dispatchEvent(new Event("input"));
+  }, mid);
+  await showsFrame(mid);
+  await shot(page, "replay");
+  await docShot(page, "replay");
+  await docShot(page.locator("#plots-card"), "plots");
+  const rrdHref = await page.locator("#replay-rrd").getAttribute("href");
+  const rrdBytes = await (await page.request.get(`${base}${rrdHref}`)).body();
+  if (rrdBytes.subarray(0, 4).toString() !== "RRF2") throw new Error(`the replay's recording link ${rrdHref} is not an .rrd`);
+  for (const [width, height] of LAYOUTS) {
+    await page.setViewportSize({ width, height });
+    await page.waitForTimeout(400);
+    await checkLayout(page, width, height, false);
+    await shot(page, `replay-layout-${width}x${height}`);
+  }
+  await page.setViewportSize({ width: 1440, height: 900 });
+
+  // 12. The results page links the trial's replay; it opens at its first frame.
+  await page.goto(`${base}/results.html`);
+  const replayLink = page.locator(`a.replay[href$="replay=${replayId}"]`);
+  await replayLink.waitFor({ timeout: 10000 });
+  await replayLink.click();
+  await waitUntil(page, "the replay from the results page", (id) => document.getElementById("replay-id").textContent === id && document.getElementById("replay-card").dataset.frame === "0", replayId);
+  await showsFrame(0);
+  await page.click("#replay-close");
+  await waitUntil(page, "the replay to close", () => !document.body.classList.contains("replaying") && location.hash === "");
+  log("the results page opened the replay; Close replay left it");
 } catch (e) {
   failed = e;
   try {

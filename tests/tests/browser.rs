@@ -1,17 +1,22 @@
 //! The browser UI in headless Chromium: starts the server in-process on a free port with the
-//! repository's `web/`, then runs `node tests/browser/ui.mjs BASE_URL ARTIFACT_DIR` (Debian
+//! repository's `web/` and the scenarios of `tests/fixtures/scenarios/` besides the bundled
+//! ones, then runs `node tests/browser/ui.mjs BASE_URL ARTIFACT_DIR DOCS_DIR` (Debian
 //! `chromium`, npm `playwright-core` and `pngjs` pinned in `tests/browser/package-lock.json`),
-//! which drives the UI and saves a screenshot of every step under `target/browser-artifacts/`.
+//! which drives the UI and saves a screenshot of every step under `target/browser-artifacts/`,
+//! and the README's screenshots of the live view, the replay and the plots in
+//! `docs/screenshots/`.
 //!
 //! Missing npm packages are installed first (`npm ci` in `tests/browser`). Without chromium,
 //! node or npm the test is ignored, with the reason in the test summary (the build script
 //! probes for them), unless `PIRATE_REQUIRE_BROWSER` is set (as in CI): then it fails.
 
 use pirate_server::app::{self, ServerConfig};
+use pirate_server::catalog::ScenarioCatalog;
 use pirate_server::session::ManagerConfig;
 use pirate_tests::{probe, repo, temp_dir};
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// The browser script's time limit.
@@ -95,6 +100,10 @@ async fn the_ui_drives_watches_studies_and_shows_results_in_chromium() {
             max_sessions: 8,
             idle_timeout: Duration::from_secs(600),
             recordings: Some(scratch.path().join("recordings")),
+            scenarios: Arc::new(
+                ScenarioCatalog::with_dir(&repo().join("tests/fixtures/scenarios"))
+                    .expect("the fixture scenarios are valid"),
+            ),
             ..ManagerConfig::default()
         },
         web_dir: repo().join("web"),
@@ -111,6 +120,7 @@ async fn the_ui_drives_watches_studies_and_shows_results_in_chromium() {
     node.arg(repo().join("tests/browser/ui.mjs"))
         .arg(&base)
         .arg(&artifacts)
+        .arg(repo().join("docs/screenshots"))
         .env(probe::CHROMIUM, &chromium)
         .kill_on_drop(true);
     let output = tokio::time::timeout(TIMEOUT, node.output())

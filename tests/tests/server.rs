@@ -675,3 +675,228 @@ async fn a_live_rerun_viewer_receives_the_session() {
         "the session's recording id never arrived"
     );
 }
+
+/// Every text message of a session's WebSocket until its `episode_ended`: the scene's text
+/// and each frame's text by its `seq`.
+async fn stream_until_ended(ws: &mut Ws) -> (String, std::collections::BTreeMap<u64, String>) {
+    let mut scene = None;
+    let mut frames = std::collections::BTreeMap::new();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let msg = tokio::time::timeout(left, ws.next())
+            .await
+            .expect("the episode ends within two minutes")
+            .expect("socket open")
+            .expect("message");
+        if let Message::Text(t) = msg {
+            let v: Value = serde_json::from_str(t.as_str()).unwrap();
+            match v["type"].as_str() {
+                Some("scene") => scene = Some(t.to_string()),
+                Some("frame") => {
+                    frames.insert(v["seq"].as_u64().unwrap(), t.to_string());
+                }
+                Some("episode_ended") => break,
+                _ => {}
+            }
+        }
+    }
+    (scene.expect("a scene first"), frames)
+}
+
+/// `GET` of `path` as bytes, with its status.
+async fn get_bytes(addr: SocketAddr, path: &str) -> (u16, Vec<u8>) {
+    let r = reqwest::get(format!("http://{addr}{path}")).await.unwrap();
+    (r.status().as_u16(), r.bytes().await.unwrap().to_vec())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_finished_episode_replays_in_chunks_what_was_streamed_live() {
+    let dir = temp_dir("server-replay");
+    let addr = start(&dir, None, 4).await;
+    let (status, info) = create(
+        addr,
+        json!({"scenario": "straight-2m", "controller": "scripted", "speed": 16.0, "frame_hz": 60}),
+    )
+    .await;
+    assert_eq!(status, 201, "{info}");
+    let id = info["id"].as_str().unwrap().to_string();
+    let mut ws = connect(addr, &id).await;
+    let (live_scene, live) = stream_until_ended(&mut ws).await;
+    let session = get(addr, &format!("/api/sessions/{id}")).await;
+    let replay = session["replay"]
+        .as_str()
+        .unwrap_or_else(|| panic!("no replay named: {session}"))
+        .to_string();
+    assert_eq!(replay, format!("{id}-e1"));
+
+    let info = get(addr, &format!("/api/replays/{replay}")).await;
+    let frames = info["frames"].as_u64().unwrap();
+    assert!(frames > 100, "{info}");
+    assert_eq!(info["session_id"], id.as_str(), "{info}");
+    assert_eq!(info["controller"]["agent"], "scripted", "{info}");
+    let marks = info["marks"].as_array().unwrap();
+    assert!(marks.iter().any(|m| m["kind"] == "skill"), "{info}");
+    assert_eq!(marks.last().unwrap()["kind"], "event", "{info}");
+    let trial = &get(addr, &format!("/api/trials?id={}", info["trial_id"])).await[0];
+    assert_eq!(trial["replay"], replay.as_str(), "{trial}");
+
+    // The chunks, of an odd size, hold every stored frame once, in order; each frame a viewer
+    // got is stored byte for byte as it was sent.
+    let mut stored: Vec<String> = Vec::new();
+    let mut from = 0;
+    while from < frames {
+        let (status, body) = get_bytes(
+            addr,
+            &format!("/api/replays/{replay}/frames?from={from}&count=37"),
+        )
+        .await;
+        assert_eq!(status, 200);
+        let text = String::from_utf8(body).unwrap();
+        let lines: Vec<String> = text.lines().map(str::to_string).collect();
+        assert_eq!(lines.len() as u64, 37.min(frames - from), "chunk at {from}");
+        stored.extend(lines);
+        from += 37;
+    }
+    assert_eq!(stored.len() as u64, frames);
+    let seqs: Vec<u64> = stored
+        .iter()
+        .map(|l| {
+            serde_json::from_str::<Value>(l).unwrap()["seq"]
+                .as_u64()
+                .unwrap()
+        })
+        .collect();
+    assert!(seqs.windows(2).all(|w| w[0] < w[1]), "seqs in order");
+    let by_seq: std::collections::HashMap<u64, &String> =
+        seqs.iter().copied().zip(&stored).collect();
+    let mut compared = 0;
+    for (seq, text) in &live {
+        if let Some(s) = by_seq.get(seq) {
+            assert_eq!(*s, text, "frame {seq}");
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, live.len(), "every frame streamed live is stored");
+    assert!(compared > 10, "{compared} live frames");
+    let last: Value = serde_json::from_str(stored.last().unwrap()).unwrap();
+    assert_eq!(last["status"], "ended");
+    assert_eq!(last["end_reason"], info["end_reason"]);
+
+    let (_, scene) = get_text(addr, &format!("/api/replays/{replay}/scene")).await;
+    assert_eq!(
+        serde_json::from_str::<Value>(&scene).unwrap(),
+        serde_json::from_str::<Value>(&live_scene).unwrap()
+    );
+    let series = get(addr, &format!("/api/replays/{replay}/series?points=50")).await;
+    let rows = series["frames"].as_array().unwrap();
+    assert!(rows.len() <= 50 && rows.len() > 10, "{}", rows.len());
+    assert_eq!(rows.last().unwrap().as_u64(), Some(frames - 1));
+    let progress = series["values"][1].as_array().unwrap();
+    assert_eq!(progress.len(), rows.len());
+    assert!(
+        progress.last().unwrap().as_f64() > progress[0].as_f64(),
+        "{series}"
+    );
+
+    // The recording is the episode's file on disk.
+    let file = dir
+        .path()
+        .join("recordings")
+        .join(&replay)
+        .join("recording.rrd");
+    let on_disk = std::fs::read(&file).unwrap();
+    let (status, served) = get_bytes(addr, &format!("/api/replays/{replay}/recording.rrd")).await;
+    assert_eq!(status, 200);
+    assert!(served.starts_with(b"RRF2"));
+    assert_eq!(served, on_disk);
+
+    // Bad ranges, ids and queries are refused with their code.
+    for (path, code) in [
+        (
+            format!("/api/replays/{replay}/frames?from={frames}"),
+            "bad_query",
+        ),
+        (format!("/api/replays/{replay}/frames?count=0"), "bad_query"),
+        (
+            format!("/api/replays/{replay}/frames?count=1001"),
+            "bad_query",
+        ),
+        (format!("/api/replays/{replay}/frames?from=-1"), "bad_query"),
+        (format!("/api/replays/{replay}/frames?frm=2"), "bad_query"),
+        (
+            format!("/api/replays/{replay}/series?points=1"),
+            "bad_query",
+        ),
+        ("/api/replays/s999-00000000-e1".to_string(), "not_found"),
+        (
+            "/api/replays/..%2F..%2Fstudy.sqlite/frames".to_string(),
+            "not_found",
+        ),
+        ("/api/replays/S1-E1/scene".to_string(), "not_found"),
+        (format!("/api/replays/{id}-e2/recording.rrd"), "not_found"),
+    ] {
+        let (status, body) = get_text(addr, &path).await;
+        let v: Value = serde_json::from_str(&body).unwrap_or(Value::Null);
+        assert_eq!(v["code"], code, "{path}: {status} {body}");
+    }
+}
+
+/// Waits until session `id` has taken at least `n` steps; returns its steps then.
+async fn steps_past(addr: SocketAddr, id: &str, n: u64) -> u64 {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        let s = get(addr, &format!("/api/sessions/{id}")).await;
+        let steps = s["steps"].as_u64().unwrap();
+        if steps >= n {
+            return steps;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the session stalled at {steps} steps"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_running_episode_is_written_to_disk_as_it_runs_not_kept_in_memory() {
+    let dir = temp_dir("server-streamed");
+    let addr = start(&dir, None, 4).await;
+    // naive-drive wedges at eval-5-junction's first bend and runs to its 8000-step limit.
+    let (status, info) = create(
+        addr,
+        json!({"scenario": "eval-5-junction", "controller": "naive-drive", "speed": 16.0}),
+    )
+    .await;
+    assert_eq!(status, 201, "{info}");
+    let id = info["id"].as_str().unwrap().to_string();
+    let episode = dir.path().join("recordings").join(format!("{id}-e1"));
+    let size = |name: &str| std::fs::metadata(episode.join(name)).map_or(0, |m| m.len());
+    // Every frame but what one write buffer (8 KiB of offsets: 1024 frames) holds is on disk
+    // while the episode runs, and the rerun recording grows on disk with it.
+    let mut rrd_sizes = Vec::new();
+    for n in [1500, 3000] {
+        let steps = steps_past(addr, &id, n).await;
+        let indexed = size("frames.idx") / 8;
+        assert!(
+            indexed + 1024 >= steps,
+            "{indexed} frames on disk after {steps} steps"
+        );
+        assert!(
+            size("frames.ndjson") > indexed * 1000,
+            "frames of ~5 KB each"
+        );
+        rrd_sizes.push(size("recording.rrd"));
+    }
+    assert!(
+        rrd_sizes[1] > rrd_sizes[0] + 100_000 && rrd_sizes[0] > 100_000,
+        "the recording on disk did not grow with the episode: {rrd_sizes:?}"
+    );
+    // The running episode has no replay yet.
+    let (status, _) = get_text(addr, &format!("/api/replays/{id}-e1")).await;
+    assert_eq!(status, 404);
+    assert_eq!(delete(addr, &id).await, 204);
+    let info = get(addr, &format!("/api/replays/{id}-e1")).await;
+    assert_eq!(info["end_reason"], "aborted", "{info}");
+}

@@ -54,6 +54,7 @@ async function request(method, path, body) {
 
 export const api = {
   scenarios: () => request("GET", "/api/scenarios"),
+  scenarioScene: (name, seed) => request("GET", `/api/scenarios/${encodeURIComponent(name)}/scene?seed=${seed}`),
   agents: () => request("GET", "/api/agents"),
   sessions: () => request("GET", "/api/sessions"),
   session: (id) => request("GET", `/api/sessions/${encodeURIComponent(id)}`),
@@ -61,10 +62,35 @@ export const api = {
   command: (id, command) => request("POST", `/api/sessions/${encodeURIComponent(id)}/${command}`),
   remove: (id) => request("DELETE", `/api/sessions/${encodeURIComponent(id)}`),
   trials: (query = {}) => request("GET", `/api/trials?${new URLSearchParams(query)}`),
+  replay: (id) => request("GET", `/api/replays/${encodeURIComponent(id)}`),
+  replayScene: (id) => request("GET", `/api/replays/${encodeURIComponent(id)}/scene`),
+  replaySeries: (id, points) => request("GET", `/api/replays/${encodeURIComponent(id)}/series?points=${points}`),
   results: (mode = "") => request("GET", mode ? `/api/study/results?${new URLSearchParams({ mode })}` : "/api/study/results"),
 };
 
 /** The WebSocket URL of a session, with the token when there is one. */
+/** Frames `from` to `from + count - 1` of replay `id`: the frame messages, parsed. */
+export async function replayFrames(id, from, count) {
+  const path = `/api/replays/${encodeURIComponent(id)}/frames?from=${from}&count=${count}`;
+  let response;
+  try {
+    response = await fetch(path);
+  } catch (e) {
+    throw new ApiError(`cannot reach the server: ${e.message}`, "network", 0);
+  }
+  const text = await response.text();
+  if (!response.ok) {
+    let data = null;
+    try {
+      data = JSON.parse(text);
+    } catch {
+      data = null;
+    }
+    throw new ApiError(data && data.error ? data.error : `GET ${path}: HTTP ${response.status}`, data && data.code ? data.code : "http", response.status);
+  }
+  return text.split("\n").filter((line) => line).map((line) => JSON.parse(line));
+}
+
 export function wsUrl(id) {
   const scheme = location.protocol === "https:" ? "wss" : "ws";
   const t = token();

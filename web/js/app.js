@@ -10,6 +10,10 @@
 //   help.js         the key help dialog
 //   dialogs.js      the in-page confirmation and Esc closing the open dialog
 //   viewcontrols.js the camera and pipe-look buttons
+//   aids.js         driving aids: steps left, the stuck hint, the free mode's mini-map
+//   display.js      the one path from scenes and frames to the view, panels and plots
+//   plots.js        the time-series plots (uPlot)
+//   replay.js       a finished episode's replay (#replay=ID) and its timeline
 //
 // Below 1024 px the side panels sit under the 3D view behind two tabs, switched here.
 
@@ -17,7 +21,11 @@ import { $ } from "./dom.js";
 import { CurrentSession } from "./current.js";
 import { setupHelp, toggleHelp } from "./help.js";
 import { NewSessionForm } from "./newsession.js";
+import { DrivingAids } from "./aids.js";
+import { Display } from "./display.js";
 import { Panels } from "./panels.js";
+import { Plots } from "./plots.js";
+import { ReplayPlayer } from "./replay.js";
 import { View3D } from "./scene3d.js";
 import { SessionList } from "./sessionlist.js";
 import { TrialBox } from "./study.js";
@@ -27,6 +35,7 @@ import { ViewControls } from "./viewcontrols.js";
 
 const view = new View3D($("view3d"));
 const panels = new Panels();
+const display = new Display(view, panels, new Plots($("plots")), new DrivingAids());
 const viewControls = new ViewControls(view);
 
 /** What a key or gamepad command does (teleop.js names them). */
@@ -45,8 +54,9 @@ const teleop = new Teleop({
   skill: (id) => card.chooseSkill(id),
   command: keyCommand,
 });
-const current = new CurrentSession(view, panels, {
+const current = new CurrentSession(display, {
   attached: () => {
+    replay.close(false);
     teleop.unprime();
     trials.hide();
   },
@@ -62,10 +72,20 @@ const current = new CurrentSession(view, panels, {
   },
   episodeEnded: (m) => trials.show(m),
 });
+const replay = new ReplayPlayer(display, { opened: () => sessions.refresh() });
 const trials = new TrialBox(current);
 const sessions = new SessionList(current);
 const card = new TeleopCard(teleop, current, panels);
-const form = new NewSessionForm((info) => current.attach(info, "drive"));
+const form = new NewSessionForm(
+  (info) => current.attach(info, "drive"),
+  (scene) => {
+    // A preview only takes an empty view: never a session's or a replay's.
+    if (current.info || replay.info) return;
+    display.reset();
+    display.scene(scene, "free");
+    $("hud").textContent = `preview · ${scene.scenario} seed ${scene.seed} · ${scene.network_length_m.toFixed(2)} m`;
+  },
+);
 
 /** Shows the side panel of the tab `button` (narrow layouts), marking the tab. */
 function showTab(button) {
@@ -78,5 +98,18 @@ setupHelp();
 current.render();
 await form.load();
 await sessions.refresh();
-await current.resumeFromHash();
-window.addEventListener("hashchange", () => current.resumeFromHash());
+/** Opens what the page's hash names: `#replay=ID`, else the session of `#session=ID`. */
+async function followHash() {
+  const id = new URLSearchParams(location.hash.slice(1)).get("replay");
+  if (id) {
+    if (replay.info && replay.info.id === id) return;
+    if (current.info) current.detach();
+    history.replaceState(null, "", `#replay=${encodeURIComponent(id)}`);
+    await replay.open(id);
+  } else {
+    await current.resumeFromHash();
+  }
+}
+
+await followHash();
+window.addEventListener("hashchange", () => followHash());

@@ -18,14 +18,15 @@ const UI_HZ = 10;
 
 export class CurrentSession {
   /**
-   * Shows the attached session in `view` (a View3D) and `panels` (Panels). `hooks` may have
+   * Shows the attached session through `display` (a Display: the 3D view, the panels and the
+   * plots, live as a sliding window). `hooks` may have
    * `attached()`, `detached()`, `changed()` (after attaching, leaving or ending a session),
    * `scene(msg)`, `event(msg)`, `episodeEnded(msg)` and `restarted()` (a new episode after an
    * ended one).
    */
-  constructor(view, panels, hooks = {}) {
-    this.view = view;
-    this.panels = panels;
+  constructor(display, hooks = {}) {
+    this.display = display;
+    this.panels = display.panels;
     this.hooks = hooks;
     /** The session's info (`SessionInfo`), or null when none is attached. */
     this.info = null;
@@ -65,7 +66,7 @@ export class CurrentSession {
     this.info = info;
     this.role = role;
     this.frame = null;
-    this.panels.reset();
+    this.display.reset();
     this.hook("attached");
     const socket = new SessionSocket(info.id)
       .on("scene", (m) => this.onScene(m))
@@ -105,7 +106,7 @@ export class CurrentSession {
     this.info = null;
     this.role = null;
     this.frame = null;
-    this.panels.reset();
+    this.display.reset();
     document.body.classList.remove("study");
     history.replaceState(null, "", location.pathname + location.search);
     this.hook("detached");
@@ -128,18 +129,16 @@ export class CurrentSession {
   }
 
   onScene(scene) {
-    this.view.setScene(scene);
-    this.panels.setScene(scene);
+    this.display.scene(scene, this.info ? this.info.mode : "free");
     this.hook("scene", scene);
-    $("placeholder").classList.add("hidden");
     this.panels.logEvent("scene", `${scene.scenario} seed ${scene.seed}, ${scene.network_length_m.toFixed(2)} m`);
   }
 
   onFrame(f) {
     const previous = this.frame;
     this.frame = f;
-    this.view.setFrame(f);
-    this.panels.update(f);
+    this.display.frame(f);
+    this.display.plots.push(f);
     if (this.info) this.info.status = f.status;
     if (previous && previous.status === "ended" && f.status !== "ended") this.hook("restarted");
   }
@@ -171,10 +170,9 @@ export class CurrentSession {
     const f = this.frame;
     if (!f || f === this.drawn) return;
     this.drawn = f;
-    this.panels.render();
-    if (!this.drivesActions()) this.panels.showCommand(f.action);
     const speed = this.info ? this.info.speed : 1;
-    $("hud").textContent = `${formatSeconds(f.sim_time_s)} · ${speed}× · frame ${f.seq}`;
+    this.display.draw(f, !this.drivesActions(), `${formatSeconds(f.sim_time_s)} · ${speed}× · frame ${f.seq}`);
+    this.display.plots.redraw();
     this.renderControls();
   }
 

@@ -1,6 +1,7 @@
 // The "New session" form: the scenario and controller lists (human, every agent, and human
 // as master over each hierarchical agent's skills), their descriptions, the seed, free or
-// study mode with the operator's name, the speed, and starting the session.
+// study mode with the operator's name, the speed, a preview of the scenario's pipe, and
+// starting the session.
 
 import { api, showError, toast } from "./api.js";
 import { $ } from "./dom.js";
@@ -17,13 +18,18 @@ function option(value, text) {
 }
 
 export class NewSessionForm {
-  /** The form; `started(info)` gets each session it starts. */
-  constructor(started) {
+  /**
+   * The form; `started(info)` gets each session it starts, `preview(scene)` the scene of the
+   * chosen scenario when "Preview" is pressed.
+   */
+  constructor(started, preview) {
     this.started = started;
+    this.preview = preview;
     this.scenarios = [];
     this.agents = [];
     for (const id of ["scenario", "controller", "mode"]) $(id).addEventListener("change", () => this.describe());
     $("start").addEventListener("click", () => this.start());
+    $("preview").addEventListener("click", () => this.showPreview());
   }
 
   /** Loads the scenarios and agents into the lists. */
@@ -68,6 +74,16 @@ export class NewSessionForm {
     // An agent drives alone: its session has no operator (the server refuses one).
     $("operator-row").classList.toggle("hidden", !study || kind === "agent");
     $("study-note").classList.toggle("hidden", !study);
+  }
+
+  /** Fetches the chosen scenario's scene (with the form's seed) for the preview. */
+  async showPreview() {
+    const seed = $("seed").value.trim();
+    try {
+      this.preview(await api.scenarioScene($("scenario").value, seed === "" ? 0 : Number(seed)));
+    } catch (e) {
+      showError(e, "Cannot preview the scenario");
+    }
   }
 
   /** Starts a session from the form (a study trial needs the operator's name). */

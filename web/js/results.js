@@ -1,6 +1,6 @@
 // The results page: the study summary per scenario (GET /api/study/results) as a table and a
 // plot of distance per controller, the summary and per-trial CSV downloads, and the trials
-// with their recordings; the mode control picks free, study or both for all of them.
+// with their replays and recordings; the mode control picks free, study or both for all of them.
 
 import { api, showError } from "./api.js";
 import { controllerKey, controllerLabel as label, endReasonLabel, isHuman } from "./vocab.js";
@@ -144,7 +144,7 @@ async function loadTrials() {
   const t = $("trials");
   t.replaceChildren();
   const head = el("tr");
-  for (const h of ["ended", "operator", "scenario", "seed", "controller", "mode", "distance m", "result", "sim s", "wall s", "inputs", "recording"]) {
+  for (const h of ["ended", "operator", "scenario", "seed", "controller", "mode", "distance m", "result", "sim s", "wall s", "inputs", "replay and recording"]) {
     head.append(el("th", {}, h));
   }
   t.append(head);
@@ -169,13 +169,12 @@ async function loadTrials() {
     row.append(el("td", { class: "num" }, tr.sim_s.toFixed(1)));
     row.append(el("td", { class: "num" }, tr.wall_s.toFixed(1)));
     row.append(el("td", { class: "num" }, String(tr.inputs)));
-    const link = el("a", {
-      class: "recording",
-      href: `/api/sessions/${encodeURIComponent(tr.session_id)}/recording.rrd`,
-      download: `${tr.session_id}.rrd`,
-    }, `${tr.session_id}.rrd`);
+    // A trial with a replay links its episode's replay and recording; older ones the session's.
+    const rrd = tr.replay ? `/api/replays/${encodeURIComponent(tr.replay)}/recording.rrd` : `/api/sessions/${encodeURIComponent(tr.session_id)}/recording.rrd`;
+    const name = tr.replay || tr.session_id;
     const cell = el("td");
-    cell.append(link);
+    if (tr.replay) cell.append(el("a", { class: "replay", href: `index.html#replay=${encodeURIComponent(tr.replay)}` }, "Replay"), " ");
+    cell.append(el("a", { class: "recording", href: rrd, download: `${name}.rrd` }, `${name}.rrd`));
     row.append(cell);
     t.append(row);
   }

@@ -338,6 +338,10 @@ export class View3D {
       w.halo.visible = f.clamped[i < 3 ? 0 : 1];
     });
     place(this.robot.head, f.camera);
+    // Where the drawn front module is and which frame it shows, for the browser test.
+    const front = this.robot.links[0].position;
+    this.container.dataset.seq = String(f.seq);
+    this.container.dataset.front = [front.x, front.y, front.z].map((v) => v.toFixed(4)).join(",");
     const first = f.links[0].p;
     const last = f.links[f.links.length - 1].p;
     this.center.set(0, 0, 0);

@@ -1,5 +1,5 @@
-// The running sessions in the left column, each to watch read-only, drive, or download its
-// rerun recording; the attached one is marked.
+// The running sessions in the left column, each to watch read-only (or, when its episode
+// ended, replay), drive, or download its rerun recording; the attached one is marked.
 
 import { api, showError } from "./api.js";
 import { $, button, escapeHtml } from "./dom.js";
@@ -48,10 +48,14 @@ export class SessionList {
       <div class="dim">${s.progress_m.toFixed(2)} m · episode ${s.episodes} · ${s.viewers} viewer${s.viewers === 1 ? "" : "s"}</div>`;
     const buttons = document.createElement("div");
     buttons.className = "buttons";
+    // An ended episode is replayed rather than watched frozen; Drive can still reset it.
+    const ended = s.status === "ended" && s.replay;
     buttons.append(
-      button("Watch", () => this.current.attach(s, "watch"), "read-only"),
+      ended
+        ? button("Replay", () => (location.hash = `replay=${encodeURIComponent(s.replay)}`), "replay the finished episode")
+        : button("Watch", () => this.current.attach(s, "watch"), "read-only"),
       button("Drive", () => this.current.attach(s, "drive"), "take control"),
-      button("Recording", () => (location.href = `/api/sessions/${encodeURIComponent(s.id)}/recording.rrd`), "download the rerun recording"),
+      button("Recording", () => (location.href = `/api/sessions/${encodeURIComponent(s.id)}/recording.rrd`), "download the rerun recording of the latest episode"),
     );
     el.append(buttons);
     return el;

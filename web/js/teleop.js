@@ -31,7 +31,7 @@ export const KEY_HELP = [
   ["W / S", "wheels forward / back (the selected wheel set)"],
   ["Q", "wheel set: all → front → rear"],
   ["1 2 3 4", "arrow keys drive: front V (J1 J2), rear V (J4 J5), J3, camera J6"],
-  ["↑ / ↓", "selected V: close / open both joints; J3, J6: turn + / −"],
+  ["↑ / ↓", "selected V: close / open both joints, stopping at clamped and at straight; J3, J6: turn + / −"],
   ["← / →", "selected V: bend (outer joint against inner); J3, J6: turn − / +"],
   ["Shift", "fine: a third of the speed"],
   ["Space (hold)", "brake: wheels and joint speeds 0"],
@@ -58,7 +58,29 @@ const FINE = 0.35;
 /** How fast a position set-point moves at full stick, in normalized units per second. */
 const POSITION_RATE = 0.6;
 
+/** The bending joints of the front and the rear V, in action order. */
+const V_JOINTS = [[6, 7], [9, 10]];
+/** A V joint this close to 0 (rad) counts as straight. */
+const STRAIGHT_RAD = 0.03;
+/** How fast the clamp preset closes a V (velocity action). */
+const PRESET_CLOSE = 0.6;
+
 const clamp1 = (x) => Math.max(-1, Math.min(1, x));
+
+/**
+ * The V keys' stops: opening a V (↑↓ only, velocity mode) stops at straight, and closing it
+ * stops once its three wheels are on the wall; the joint inputs in `input` are changed in place.
+ */
+function stopAtStraightAndClamped(frame, modes, input) {
+  V_JOINTS.forEach((joints, v) => {
+    for (const i of joints) {
+      if (modes[i] === "position") continue;
+      const q = frame.joints[i - 6];
+      if (input[i] < 0 && q >= 0 && q <= STRAIGHT_RAD) input[i] = 0;
+      if (input[i] > 0 && frame.clamped[v]) input[i] = 0;
+    }
+  });
+}
 const dead = (x) => (Math.abs(x) < DEAD_ZONE ? 0 : (x - Math.sign(x) * DEAD_ZONE) / (1 - DEAD_ZONE));
 const strongest = (a, b) => (Math.abs(a) >= Math.abs(b) ? a : b);
 
@@ -139,6 +161,38 @@ export class Teleop {
     this.primed = true;
   }
 
+  /**
+   * Starts a posture preset: `straighten` opens both Vs to straight, `clamp` closes each V
+   * until its three wheels are on the wall; null cancels. A joint key or stick cancels it too.
+   */
+  setPreset(name) {
+    this.preset = name;
+  }
+
+  /** The preset's joint inputs into `input` (velocity-mode speeds); ends it when reached or overridden. */
+  presetInput(frame, input, overridden) {
+    if (!this.preset || !frame) return;
+    if (overridden) {
+      this.preset = null;
+      return;
+    }
+    let done = true;
+    V_JOINTS.forEach((joints, v) => {
+      for (const i of joints) {
+        const q = frame.joints[i - 6];
+        if (this.preset === "straighten") {
+          if (Math.abs(q) > STRAIGHT_RAD) done = false;
+          input[i] = clamp1(-2 * q);
+          if (frame.modes[i] === "position") this.targets[i] = positionAction(this.ranges[i], 0);
+        } else if (!frame.clamped[v]) {
+          done = false;
+          input[i] = PRESET_CLOSE;
+        }
+      }
+    });
+    if (done) this.preset = null;
+  }
+
   /** Forgets the pose, so the next `compute` starts from the robot's joints again. */
   unprime() {
     this.primed = false;
@@ -195,6 +249,8 @@ export class Teleop {
         input[group.joints[0]] = clamp1(a + b);
       }
     }
+    this.presetInput(frame, input, a !== 0 || b !== 0);
+    if (frame && b === 0) stopAtStraightAndClamped(frame, modes, input);
     for (let i = 6; i < 12; i++) {
       if (modes[i] === "position") {
         this.targets[i] = clamp1(this.targets[i] + input[i] * POSITION_RATE * dt);

@@ -1,4 +1,4 @@
-// The Teleoperation card and the operator's inputs: the group, wheel-set and skill buttons,
+// The Teleoperation card and the operator's inputs: the group, wheel-set, posture-preset and skill buttons,
 // skill choices (buttons, keys, gamepad) for a human master, and the loop that sends the
 // operator's action 20 times a second while this page drives a human session.
 
@@ -28,6 +28,10 @@ export class TeleopCard {
         b.dataset.skill = s.id;
         return b;
       }),
+    );
+    $("presets").replaceChildren(
+      button("Straighten Vs", () => teleop.setPreset("straighten"), "open both Vs to straight (a joint key cancels)"),
+      button("Clamp Vs", () => teleop.setPreset("clamp"), "close each V until its wheels are on the wall (a joint key cancels)"),
     );
     this.render();
     this.sendLoop();

@@ -4,6 +4,7 @@
 pub mod access;
 pub mod auth;
 pub mod error;
+pub mod replays;
 pub mod routes;
 pub mod ws;
 
@@ -11,6 +12,7 @@ pub use auth::Authorized;
 pub use error::AppError;
 
 use crate::protocol::MAX_BODY_BYTES;
+use crate::replay::ReplayStore;
 use crate::session::{ManagerConfig, SessionManager};
 use crate::study::StudyDb;
 use access::Access;
@@ -32,9 +34,8 @@ pub struct AppState {
     pub db: Arc<StudyDb>,
     /// Who may control.
     pub access: Arc<Access>,
-    /// Where sessions are recorded as `ID.rrd` (`None`: not recorded); recordings of sessions
-    /// that are gone are served from here.
-    pub recordings: Option<PathBuf>,
+    /// The episodes' replays and recordings (`None`: the server records none).
+    pub replays: Option<ReplayStore>,
 }
 
 /// How to run a server.
@@ -57,6 +58,7 @@ pub fn router(state: AppState, web_dir: PathBuf) -> Router {
     Router::new()
         .route("/api/health", get(routes::health))
         .route("/api/scenarios", get(routes::scenarios))
+        .route("/api/scenarios/{name}/scene", get(routes::scenario_scene))
         .route("/api/agents", get(routes::agents))
         .route(
             "/api/sessions",
@@ -72,6 +74,11 @@ pub fn router(state: AppState, web_dir: PathBuf) -> Router {
             "/api/sessions/{id}/{command}",
             post(routes::control_session),
         )
+        .route("/api/replays/{id}", get(replays::info))
+        .route("/api/replays/{id}/scene", get(replays::scene))
+        .route("/api/replays/{id}/frames", get(replays::frames))
+        .route("/api/replays/{id}/series", get(replays::series))
+        .route("/api/replays/{id}/recording.rrd", get(replays::recording))
         .route("/api/trials", get(routes::trials))
         .route("/api/trials.csv", get(routes::trials_csv_route))
         .route("/api/study/results", get(routes::results))
@@ -105,7 +112,7 @@ pub async fn start(config: ServerConfig) -> anyhow::Result<Running> {
         manager: manager.clone(),
         db,
         access: Arc::new(access),
-        recordings: config.sessions.recordings.clone(),
+        replays: config.sessions.recordings.as_deref().map(ReplayStore::new),
     };
     let listener = tokio::net::TcpListener::bind(config.addr).await?;
     let addr = listener.local_addr()?;

@@ -26,14 +26,38 @@ pub async fn health() -> Json<Health> {
     Json(Health::ok())
 }
 
-/// `GET /api/scenarios`: the bundled scenarios.
-pub async fn scenarios() -> Json<Vec<ScenarioEntry>> {
+/// `GET /api/scenarios`: the server's scenarios (bundled and from `--scenarios DIR`).
+pub async fn scenarios(State(st): State<AppState>) -> Json<Vec<ScenarioEntry>> {
     Json(
-        pirate_sim::scenario::bundled()
+        st.manager
+            .scenarios()
+            .list()
             .iter()
             .map(ScenarioEntry::from)
             .collect(),
     )
+}
+
+/// The query of `GET /api/scenarios/{name}/scene`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PreviewQuery {
+    /// The seed (it picks a dynamic scenario's network); 0 when absent.
+    pub seed: Option<u64>,
+}
+
+/// `GET /api/scenarios/{name}/scene?seed=S`: the `scene` message a session on the scenario
+/// would start with, to preview its pipe.
+pub async fn scenario_scene(
+    State(st): State<AppState>,
+    Path(name): Path<String>,
+    query: Result<Query<PreviewQuery>, QueryRejection>,
+) -> Result<Json<crate::protocol::ServerMessage>, AppError> {
+    let Query(q) = query?;
+    let manager = st.manager.clone();
+    let scene =
+        tokio::task::spawn_blocking(move || manager.preview(&name, q.seed.unwrap_or(0))).await??;
+    Ok(Json(crate::protocol::ServerMessage::Scene(scene)))
 }
 
 /// `GET /api/agents`: every registered agent.
@@ -105,60 +129,27 @@ pub async fn control_session(
     Ok(Json(s.info()))
 }
 
-/// Whether `id` can name a recording file: 1 to 64 ASCII letters, digits, `-` or `_` (session
-/// ids are `s<n>-<hex>`), so it never reaches outside the recordings directory.
-fn plain_id(id: &str) -> bool {
-    (1..=64).contains(&id.len())
-        && id
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-}
-
-/// `GET /api/sessions/{id}/recording.rrd`: the session's rerun recording so far; for a
-/// session that is gone (deleted, expired, or from an earlier run of the server), the file
-/// its last episode end wrote to the recordings directory.
+/// `GET /api/sessions/{id}/recording.rrd`: the rerun recording of the session's latest
+/// episode (the running one's as far as it is written), for a session that is running or
+/// gone; a whole-session `ID.rrd` an earlier server version wrote is served as it is.
 pub async fn recording(
     State(st): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<Response, AppError> {
-    let bytes = match st.manager.get(&id) {
-        Some(s) => {
-            let rec = s.recorder.clone().ok_or_else(|| {
-                AppError::new(
-                    ErrorCode::NotFound,
-                    format!("session `{id}` is not recorded"),
-                )
-            })?;
-            tokio::task::spawn_blocking(move || rec.bytes())
-                .await?
-                .map_err(AppError::internal)?
-        }
-        None => {
-            let file = st
-                .recordings
-                .as_ref()
-                .filter(|_| plain_id(&id))
-                .map(|dir| dir.join(format!("{id}.rrd")))
-                .filter(|f| f.is_file())
-                .ok_or_else(|| AppError::no_session(&id))?;
-            tokio::task::spawn_blocking(move || {
-                std::fs::read(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))
-            })
-            .await?
-            .map_err(AppError::internal)?
-        }
-    };
-    Ok((
-        [
-            (header::CONTENT_TYPE, "application/octet-stream".to_string()),
-            (
-                header::CONTENT_DISPOSITION,
-                format!("attachment; filename=\"{id}.rrd\""),
-            ),
-        ],
-        bytes,
-    )
-        .into_response())
+    let store = st
+        .replays
+        .clone()
+        .ok_or_else(|| AppError::new(ErrorCode::NotFound, "this server records no sessions"))?;
+    let key = id.clone();
+    let file = tokio::task::spawn_blocking(move || store.session_recording(&key))
+        .await?
+        .ok_or_else(|| {
+            AppError::new(
+                ErrorCode::NotFound,
+                format!("session `{id}` has no recording"),
+            )
+        })?;
+    super::replays::rrd_file(file, &id).await
 }
 
 /// `DELETE /api/sessions/{id}`: answers once the session's thread is done, so a running

@@ -2,11 +2,13 @@
 //! and models, the study database and the browser UI.
 
 use crate::app::{self, ServerConfig};
+use crate::catalog::{CatalogError, ScenarioCatalog};
 use crate::session::ManagerConfig;
 use clap::Args;
 use pirate_policies::registry::Registry;
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Duration;
 
 /// Options of `pirate serve`.
@@ -30,13 +32,18 @@ pub struct ServeArgs {
     /// Directory of the browser UI.
     #[arg(long)]
     pub web_dir: Option<PathBuf>,
-    /// Directory every session is recorded into as `ID.rrd` (default: `recordings/` in the
-    /// data directory).
+    /// Directory every episode is recorded into, its `.rrd` and its replay in `SESSION-eN/`
+    /// (default: `recordings/` in the data directory).
     #[arg(long)]
     pub recordings: Option<PathBuf>,
-    /// Record no `.rrd` files.
+    /// Record no `.rrd` files and keep no replays.
     #[arg(long)]
     pub no_recordings: bool,
+    /// Directory of scenario `.toml` files offered besides the bundled ones; every file is
+    /// validated at start-up and the server refuses to start if one is invalid, naming each
+    /// file and its problem.
+    #[arg(long)]
+    pub scenarios: Option<PathBuf>,
     /// Also stream every session live to the rerun viewer at HOST:PORT (`rerun` listens on
     /// 127.0.0.1:9876 by default).
     #[arg(long)]
@@ -54,6 +61,7 @@ impl Default for ServeArgs {
             web_dir: None,
             recordings: None,
             no_recordings: false,
+            scenarios: None,
             rerun_addr: None,
         }
     }
@@ -80,9 +88,14 @@ fn default_web_dir() -> PathBuf {
 }
 
 impl ServeArgs {
-    /// The server configuration these options describe.
-    pub fn config(&self) -> ServerConfig {
-        ServerConfig {
+    /// The server configuration these options describe; fails when the `--scenarios`
+    /// directory holds an invalid file (the error names each).
+    pub fn config(&self) -> Result<ServerConfig, CatalogError> {
+        let scenarios = match &self.scenarios {
+            Some(dir) => ScenarioCatalog::with_dir(dir)?,
+            None => ScenarioCatalog::bundled(),
+        };
+        Ok(ServerConfig {
             addr: self.addr,
             db: self
                 .db
@@ -91,6 +104,7 @@ impl ServeArgs {
             token: self.token.clone(),
             sessions: ManagerConfig {
                 registry: Registry::bundled(),
+                scenarios: Arc::new(scenarios),
                 max_sessions: self.max_sessions,
                 idle_timeout: Duration::from_secs(self.idle_timeout_s),
                 recordings: (!self.no_recordings).then(|| {
@@ -104,7 +118,7 @@ impl ServeArgs {
                     .map(|a| format!("rerun+http://{a}/proxy")),
             },
             web_dir: self.web_dir.clone().unwrap_or_else(default_web_dir),
-        }
+        })
     }
 }
 
@@ -112,7 +126,7 @@ impl ServeArgs {
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     let runtime = tokio::runtime::Runtime::new()?;
     runtime.block_on(async move {
-        let running = app::start(args.config()).await?;
+        let running = app::start(args.config()?).await?;
         println!("pirate: serving on http://{}", running.addr);
         let manager = running.manager.clone();
         tokio::select! {

@@ -279,6 +279,8 @@ fn check(ex: &Example) -> Result<(), ExampleError> {
         "[AgentEntry]" => exact::<Vec<AgentEntry>>(json),
         "Trial" => exact::<crate::study::Trial>(json),
         "[Trial]" => exact::<Vec<crate::study::Trial>>(json),
+        "ReplayInfo" => exact::<super::replay::ReplayInfo>(json),
+        "ReplaySeries" => exact::<super::replay::ReplaySeries>(json),
         other => Err(ExampleError::UnknownType(other.to_string())),
     }
 }

@@ -8,7 +8,7 @@ use super::{
     MAX_OPERATOR_CHARS,
 };
 use pirate_policies::registry::AgentInfo;
-use pirate_sim::scenario::{bundled_names, Scenario};
+use pirate_sim::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 
 /// What a session is for.
@@ -44,7 +44,7 @@ impl Mode {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CreateSession {
-    /// A bundled scenario's name (see `GET /api/scenarios`).
+    /// A scenario's name (see `GET /api/scenarios`).
     pub scenario: String,
     /// Episode seed; the server picks one when absent.
     #[serde(default)]
@@ -108,31 +108,19 @@ impl CreateSession {
         Ok(req)
     }
 
-    /// Checks the values: the scenario is a bundled scenario's plain name (lowercase
-    /// letters, digits, `-`, `_`: never a path), the controller a non-empty printable name,
+    /// Checks the values: the scenario is a plain name (lowercase letters, digits, `-`, `_`:
+    /// never a path; whether the server has it is up to its scenario catalog), the controller a non-empty printable name,
     /// the speed within [0.1, 16], the frame rate within (0, 60], the operator non-blank,
     /// printable and at most 64 characters, and given only when a human operates (`human`
     /// or `human_master`: an agent's session has no operator). Whether the controller names a known agent is
     /// up to the agent registry.
     pub fn validate(&self) -> Result<(), ProtocolError> {
         let sc = &self.scenario;
-        let plain = !sc.is_empty()
-            && sc.chars().count() <= MAX_NAME_CHARS
-            && sc
-                .chars()
-                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-' || c == '_');
-        if !plain {
+        if !crate::catalog::plain_name(sc) {
             return Err(ProtocolError::BadScenario(format!(
                 "scenario `{}` is not a scenario name: 1 to {MAX_NAME_CHARS} lowercase \
                  letters, digits, `-` or `_`",
                 sc.escape_debug()
-            )));
-        }
-        let names = bundled_names();
-        if !names.contains(&sc.as_str()) {
-            return Err(ProtocolError::BadScenario(format!(
-                "unknown scenario `{sc}`; bundled scenarios: {}",
-                names.join(", ")
             )));
         }
         let c = &self.controller;
@@ -207,6 +195,9 @@ pub struct SessionInfo {
     pub viewers: u32,
     /// When the session was created (ms since the Unix epoch).
     pub created_at_ms: i64,
+    /// The replay of the session's latest finished episode (`GET /api/replays/{id}`), `null`
+    /// before one finished or when the server records none.
+    pub replay: Option<String>,
 }
 
 /// The body of every HTTP error response.
@@ -332,7 +323,7 @@ mod tests {
     }
 
     #[test]
-    fn scenarios_must_be_plain_bundled_names() {
+    fn scenarios_must_be_plain_names() {
         for bad in [
             "",
             "../bend-1d",
@@ -344,10 +335,6 @@ mod tests {
             let req = CreateSession::new(bad, "human");
             assert_eq!(code(&req), "bad_scenario", "{bad:?}");
         }
-        let err = CreateSession::new("no-such-pipe", "human")
-            .validate()
-            .unwrap_err();
-        assert!(err.to_string().contains("bend-1d"), "{err}");
         assert_eq!(
             code(&CreateSession::new(&"a".repeat(65), "human")),
             "bad_scenario"

@@ -24,6 +24,7 @@ pub mod controller;
 pub mod error;
 pub mod frame;
 pub mod http;
+pub mod replay;
 pub mod scene;
 pub mod server;
 

@@ -143,6 +143,8 @@ pub struct Scene {
     pub depth: Option<DepthSize>,
     /// Simulated time of one control step (s).
     pub control_dt_s: f32,
+    /// The episode's step limit: it ends (`step_limit`) after this many control steps.
+    pub max_steps: u32,
 }
 
 /// Centerline points every [`CENTERLINE_STEP_M`] from 0 to the network's length, which is
@@ -225,6 +227,7 @@ impl Scene {
             contact_threshold_n: CONTACT_THRESHOLD_N,
             depth,
             control_dt_s: config.control_dt,
+            max_steps: config.max_steps.unwrap_or(env.scenario().episode.max_steps),
         }
     }
 }

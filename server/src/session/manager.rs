@@ -2,14 +2,16 @@
 //! ending them, a limit on how many run at once, and expiry of idle ones.
 
 use super::controller::Driver;
+use super::episode::EpisodeRecorder;
 use super::runner::{self, now_ms, SessionCommand, Shared};
+use crate::catalog::ScenarioCatalog;
 use crate::protocol::{Controller, CreateSession, ErrorCode, Scene, SessionInfo, SessionStatus};
 use crate::recording::Recorder;
 use crate::study::StudyDb;
 use pirate_policies::registry::Registry;
 use pirate_sim::env::layout::StateSet;
 use pirate_sim::env::{Env, EnvConfig};
-use pirate_sim::scenario;
+use pirate_sim::scenario::Scenario;
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
@@ -23,11 +25,14 @@ use std::time::{Duration, Instant};
 pub struct ManagerConfig {
     /// The agents sessions are driven by (opened once; the bundled models by default).
     pub registry: &'static Registry,
+    /// The scenarios sessions may run (the bundled ones by default).
+    pub scenarios: Arc<ScenarioCatalog>,
     /// Most sessions running at once.
     pub max_sessions: usize,
     /// A session without viewers and without commands for this long is ended.
     pub idle_timeout: Duration,
-    /// Directory each session is recorded into as `ID.rrd` (none: no recordings).
+    /// Directory each episode is recorded into, its rerun recording and its replay in
+    /// `SESSION-eN/` (none: no recordings and no replays).
     pub recordings: Option<PathBuf>,
     /// Rerun gRPC url every session is also streamed to live.
     pub rerun_live: Option<String>,
@@ -37,6 +42,7 @@ impl std::fmt::Debug for ManagerConfig {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ManagerConfig")
             .field("agents", &self.registry.names())
+            .field("scenarios", &self.scenarios.names())
             .field("max_sessions", &self.max_sessions)
             .field("idle_timeout", &self.idle_timeout)
             .field("recordings", &self.recordings)
@@ -49,6 +55,7 @@ impl Default for ManagerConfig {
     fn default() -> Self {
         Self {
             registry: Registry::bundled(),
+            scenarios: Arc::new(ScenarioCatalog::bundled()),
             max_sessions: 16,
             idle_timeout: Duration::from_secs(600),
             recordings: None,
@@ -91,8 +98,6 @@ pub struct Session {
     pub takes_actions: bool,
     /// Whether a human picks skills in this session.
     pub takes_skills: bool,
-    /// Its rerun recording, if the server records.
-    pub recorder: Option<Recorder>,
     /// The session's thread, joined when the session is removed.
     thread: Mutex<Option<JoinHandle<()>>>,
 }
@@ -191,6 +196,43 @@ impl SessionManager {
         self.next_viewer.fetch_add(1, Ordering::Relaxed)
     }
 
+    /// The scenarios this manager's sessions may run.
+    pub fn scenarios(&self) -> &ScenarioCatalog {
+        &self.config.scenarios
+    }
+
+    /// The scenario named `name`, or `bad_scenario` listing the server's scenarios.
+    fn scenario(&self, name: &str) -> Result<Scenario, CreateError> {
+        self.config
+            .scenarios
+            .get(name)
+            .cloned()
+            .ok_or_else(|| CreateError::Invalid {
+                code: ErrorCode::BadScenario,
+                message: format!(
+                    "unknown scenario `{}`; this server has: {}",
+                    name.escape_debug(),
+                    self.config.scenarios.names().join(", ")
+                ),
+            })
+    }
+
+    /// The scene a session on scenario `name` would start on with `seed` (its pipe and the
+    /// robot at its start): the preview of a scenario before a session starts.
+    pub fn preview(&self, name: &str, seed: u64) -> Result<Scene, CreateError> {
+        let sc = self.scenario(name)?;
+        let config = EnvConfig {
+            state_set: StateSet::Visual,
+            ..EnvConfig::default()
+        };
+        let mut env = Env::new(sc, config).map_err(|e| CreateError::Invalid {
+            code: ErrorCode::Internal,
+            message: e.to_string(),
+        })?;
+        env.reset(seed);
+        Ok(Scene::from_env("preview", seed, &env))
+    }
+
     /// Creates a session and starts its thread.
     pub fn create(&self, req: &CreateSession) -> Result<Arc<Session>, CreateError> {
         req.validate().map_err(|e| CreateError::Invalid {
@@ -199,15 +241,7 @@ impl SessionManager {
         })?;
         let invalid =
             |code: ErrorCode| move |message: String| CreateError::Invalid { code, message };
-        if !scenario::bundled_names().contains(&req.scenario.as_str()) {
-            return Err(invalid(ErrorCode::BadScenario)(format!(
-                "unknown scenario `{}`; bundled: {}",
-                req.scenario,
-                scenario::bundled_names().join(", ")
-            )));
-        }
-        let sc = scenario::find(&req.scenario)
-            .map_err(|e| invalid(ErrorCode::BadScenario)(e.to_string()))?;
+        let sc = self.scenario(&req.scenario)?;
         let controller = Controller::from_request(&req.controller, req.human_master);
         let driver = Driver::build(&controller, self.config.registry)
             .map_err(|(code, message)| CreateError::Invalid { code, message })?;
@@ -255,16 +289,13 @@ impl SessionManager {
             episodes: 0,
             viewers: 0,
             created_at_ms: now_ms(),
+            replay: None,
         };
-        let recorder = self.config.recordings.as_ref().and_then(|dir| {
-            Recorder::start(
-                &id,
-                &dir.join(format!("{id}.rrd")),
-                self.config.rerun_live.as_deref(),
-                &scene,
-            )
-            .map_err(|e| tracing::warn!(session = %id, "not recorded: {e}"))
-            .ok()
+        let recording = self.config.recordings.as_ref().and_then(|dir| {
+            Recorder::new(&id, self.config.rerun_live.as_deref())
+                .map(|rerun| EpisodeRecorder::new(&id, dir.clone(), rerun))
+                .map_err(|e| tracing::warn!(session = %id, "not recorded: {e}"))
+                .ok()
         });
         let shared = Arc::new(Shared::new(info, scene));
         let (tx, rx) = mpsc::channel();
@@ -278,13 +309,12 @@ impl SessionManager {
             last_activity: Mutex::new(Instant::now()),
             takes_actions: driver.takes_actions(),
             takes_skills: driver.takes_skills(),
-            recorder: recorder.clone(),
             thread: Mutex::new(None),
         });
         let db = self.db.clone();
         let thread = std::thread::Builder::new()
             .name(format!("session-{id}"))
-            .spawn(move || runner::run(env, driver, db, recorder, shared, rx))
+            .spawn(move || runner::run(env, driver, db, recording, shared, rx))
             .map_err(|e| {
                 invalid(ErrorCode::Internal)(format!("cannot start the session thread: {e}"))
             })?;

@@ -2,6 +2,7 @@
 //! on its own thread (physics never runs on the async executor).
 
 pub mod controller;
+pub mod episode;
 pub mod manager;
 pub mod runner;
 

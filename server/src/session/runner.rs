@@ -7,10 +7,11 @@
 //! publishes a copy after every change; everyone else reads the published copy.
 
 use super::controller::Driver;
+use super::episode::EpisodeRecorder;
+use crate::protocol::replay::{MarkKind, ReplayInfo};
 use crate::protocol::{
     ControlCommand, EventKind, Frame, Scene, ServerMessage, SessionInfo, SessionStatus,
 };
-use crate::recording::Recorder;
 use crate::study::{NewTrial, StudyDb};
 use pirate_policies::skill::Skill;
 use pirate_policies::Context;
@@ -102,7 +103,7 @@ struct Runner {
     env: Env,
     driver: Driver,
     db: Option<Arc<StudyDb>>,
-    recorder: Option<Recorder>,
+    recording: Option<EpisodeRecorder>,
     shared: Arc<Shared>,
     obs: Vec<f32>,
     paused: bool,
@@ -125,14 +126,14 @@ pub fn run(
     env: Env,
     driver: Driver,
     db: Option<Arc<StudyDb>>,
-    recorder: Option<Recorder>,
+    recording: Option<EpisodeRecorder>,
     shared: Arc<Shared>,
     commands: Receiver<SessionCommand>,
 ) {
     let id = shared.info().id;
     let shared_after = shared.clone();
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
-        let mut r = Runner::new(env, driver, db, recorder, shared);
+        let mut r = Runner::new(env, driver, db, recording, shared);
         r.run(&commands);
     }));
     if let Err(panic) = outcome {
@@ -154,7 +155,7 @@ impl Runner {
         mut env: Env,
         mut driver: Driver,
         db: Option<Arc<StudyDb>>,
-        recorder: Option<Recorder>,
+        recording: Option<EpisodeRecorder>,
         shared: Arc<Shared>,
     ) -> Self {
         let info = shared.info();
@@ -166,7 +167,7 @@ impl Runner {
             env,
             driver,
             db,
-            recorder,
+            recording,
             shared,
             obs,
             paused: false,
@@ -179,6 +180,7 @@ impl Runner {
             started: Instant::now(),
             anchor: (Instant::now(), sim),
         };
+        r.begin_recording(&r.shared.scene());
         r.publish();
         r
     }
@@ -207,21 +209,28 @@ impl Runner {
     }
 
     /// The session ends: an episode that is still running and took a step is finished as
-    /// `aborted` (a trial, the recording written); otherwise the recording is written as is.
+    /// `aborted` (a trial, its recording and replay written); one that took no step is
+    /// dropped.
     fn stop(&mut self) {
         if !self.ended() && self.env.info().steps > 0 {
             self.finish(EndReason::Aborted, None);
-        } else if let Some(r) = &self.recorder {
-            r.event("session ended");
-            Self::save(r, &self.info.id);
+        } else if let Some(r) = &mut self.recording {
+            r.drop_episode();
         }
     }
 
-    /// Writes the recording so far to its file.
-    fn save(r: &Recorder, id: &str) {
-        r.flush();
-        if let Err(e) = r.save() {
-            tracing::warn!(session = %id, "{e}");
+    /// Starts recording the episode on the scene message `scene`.
+    fn begin_recording(&mut self, scene: &ServerMessage) {
+        if let (Some(r), ServerMessage::Scene(sc)) = (&mut self.recording, scene) {
+            r.begin(sc, &scene.to_json());
+        }
+    }
+
+    /// Records a mark at the next frame.
+    fn mark(&mut self, kind: MarkKind, text: &str) {
+        let sim = self.env.info().sim_time_s;
+        if let Some(r) = &mut self.recording {
+            r.mark(kind, text, sim);
         }
     }
 
@@ -297,9 +306,7 @@ impl Runner {
             &self.env,
         )));
         *self.shared.scene.lock().unwrap_or_else(|e| e.into_inner()) = scene.clone();
-        if let Some(r) = &self.recorder {
-            r.event("reset");
-        }
+        self.begin_recording(&scene);
         let _ = self.shared.events.send((*scene).clone());
         self.publish();
     }
@@ -330,8 +337,8 @@ impl Runner {
         self.reward = step.reward;
         if command.skill != self.skill {
             self.skill = command.skill;
-            if let (Some(r), Some(s)) = (&self.recorder, self.skill) {
-                r.event(&format!("skill: {}", s.name()));
+            if let Some(s) = self.skill {
+                self.mark(MarkKind::Skill, s.name());
             }
         }
         match step.info.end {
@@ -362,6 +369,10 @@ impl Runner {
             end_detail: detail.clone(),
             started_at_ms: self.started_ms,
             ended_at_ms: now_ms(),
+            replay: self
+                .recording
+                .as_ref()
+                .and_then(|r| r.current().map(str::to_string)),
         };
         let trial_id = self.db.as_ref().and_then(|db| {
             db.record(&trial)
@@ -370,10 +381,36 @@ impl Runner {
                 )
                 .ok()
         });
+        self.mark(
+            MarkKind::Event,
+            &format!("episode ended: {}", trial.reason_text()),
+        );
         self.publish();
-        if let Some(r) = &self.recorder {
-            r.event(&format!("episode ended: {}", trial.reason_text()));
-            Self::save(r, &self.info.id);
+        if let Some(r) = &mut self.recording {
+            let info = &self.info;
+            let replay = r.finish(|id| ReplayInfo {
+                id: id.to_string(),
+                session_id: info.id.clone(),
+                episode: info.episodes,
+                scenario: info.scenario.clone(),
+                seed: info.seed,
+                controller: info.controller.clone(),
+                mode: info.mode,
+                operator: info.operator.clone(),
+                trial_id,
+                frames: 0,
+                steps: end.steps,
+                sim_time_s: end.sim_time_s,
+                distance_m: end.progress_m,
+                end_reason: reason,
+                end_detail: detail.clone(),
+                marks: Vec::new(),
+                recording: format!("/api/replays/{id}/recording.rrd"),
+            });
+            if replay.is_some() {
+                self.info.replay = replay;
+                self.shared.info.send_replace(self.info.clone());
+            }
         }
         let _ = self.shared.events.send(ServerMessage::EpisodeEnded {
             trial_id,
@@ -410,8 +447,10 @@ impl Runner {
             self.inputs,
             true,
         );
-        if let Some(r) = &self.recorder {
-            r.frame(&frame);
+        let message = ServerMessage::Frame(frame);
+        let text = std::sync::OnceLock::new();
+        if let (Some(r), ServerMessage::Frame(frame)) = (&mut self.recording, &message) {
+            r.frame(text.get_or_init(|| message.to_json()), frame);
         }
         let episode = self.env.info();
         self.info.status = status;
@@ -421,9 +460,6 @@ impl Runner {
         self.shared.info.send_replace(self.info.clone());
         self.shared
             .frames
-            .send_replace(Some(Arc::new(PublishedFrame {
-                message: ServerMessage::Frame(frame),
-                text: std::sync::OnceLock::new(),
-            })));
+            .send_replace(Some(Arc::new(PublishedFrame { message, text })));
     }
 }

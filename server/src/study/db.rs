@@ -17,7 +17,7 @@ use thiserror::Error;
 
 /// The schema version this build writes and reads, kept in SQLite's `user_version` pragma.
 /// A new file starts at 0 and is migrated up; a file with a higher version is refused.
-pub const SCHEMA_VERSION: i32 = 2;
+pub const SCHEMA_VERSION: i32 = 3;
 
 /// `MIGRATIONS[v]` takes a database from schema version `v` to `v + 1`.
 const MIGRATIONS: [&str; SCHEMA_VERSION as usize] = [
@@ -61,6 +61,9 @@ const MIGRATIONS: [&str; SCHEMA_VERSION as usize] = [
         WHERE end_reason NOT IN ('success', 'step_limit', 'diverged', 'policy_error');
     DROP INDEX trials_scenario_controller;
     CREATE INDEX trials_scenario_controller ON trials (scenario, controller_kind, controller);",
+    // Version 3: the replay of each trial's episode (`SESSION-eN`), null for trials recorded
+    // before replays existed or by a server recording none.
+    "ALTER TABLE trials ADD COLUMN replay TEXT;",
 ];
 
 /// A snake_case code stored as TEXT: an enum of the protocol written and read by its code.
@@ -280,10 +283,10 @@ impl StudyDb {
         tx.prepare_cached(
             "INSERT INTO trials (session_id, operator, scenario, seed, controller,
                 controller_kind, mode, distance_m, success, steps, sim_s, wall_s, inputs,
-                end_reason, end_detail, started_at_ms, ended_at_ms)
+                end_reason, end_detail, started_at_ms, ended_at_ms, replay)
              VALUES (:session_id, :operator, :scenario, :seed, :controller,
                 :controller_kind, :mode, :distance_m, :success, :steps, :sim_s, :wall_s, :inputs,
-                :end_reason, :end_detail, :started_at_ms, :ended_at_ms)",
+                :end_reason, :end_detail, :started_at_ms, :ended_at_ms, :replay)",
         )
         .and_then(|mut insert| {
             insert.execute(named_params! {
@@ -304,6 +307,7 @@ impl StudyDb {
                 ":end_detail": t.end_detail,
                 ":started_at_ms": t.started_at_ms,
                 ":ended_at_ms": t.ended_at_ms,
+                ":replay": t.replay,
             })
         })
         .map_err(|e| self.sqlite("record a trial", e))?;
@@ -320,7 +324,7 @@ impl StudyDb {
             let mut select = conn.prepare_cached(
                 "SELECT id, session_id, operator, scenario, seed, controller, mode, distance_m,
                     success, steps, sim_s, wall_s, inputs, end_reason, started_at_ms, ended_at_ms,
-                    controller_kind, end_detail
+                    controller_kind, end_detail, replay
                  FROM trials
                  WHERE (:id IS NULL OR id = :id)
                    AND (:scenario IS NULL OR scenario = :scenario)
@@ -452,6 +456,7 @@ fn trial_from_row(row: &Row<'_>) -> rusqlite::Result<Trial> {
             end_detail: row.get(17)?,
             started_at_ms: row.get(14)?,
             ended_at_ms: row.get(15)?,
+            replay: row.get(18)?,
         },
     })
 }

@@ -43,6 +43,9 @@ pub struct NewTrial {
     pub started_at_ms: i64,
     /// When the episode ended, in unix milliseconds.
     pub ended_at_ms: i64,
+    /// The episode's replay (`GET /api/replays/{id}`), when the server recorded it.
+    #[serde(default)]
+    pub replay: Option<String>,
 }
 
 /// A recorded trial: its row id and the episode as it was recorded.
@@ -151,6 +154,7 @@ pub(crate) mod tests {
             end_detail: None,
             started_at_ms: 1_700_000_000_000,
             ended_at_ms: 1_700_000_021_500,
+            replay: None,
         }
     }
 

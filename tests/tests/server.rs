@@ -900,3 +900,60 @@ async fn a_running_episode_is_written_to_disk_as_it_runs_not_kept_in_memory() {
     let info = get(addr, &format!("/api/replays/{id}-e1")).await;
     assert_eq!(info["end_reason"], "aborted", "{info}");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn scenarios_of_a_directory_are_listed_previewed_and_run_by_name_only() {
+    let dir = temp_dir("server-scenarios");
+    let mut cfg = config(&dir, None, 4);
+    cfg.sessions.scenarios = std::sync::Arc::new(
+        pirate_server::catalog::ScenarioCatalog::with_dir(
+            &pirate_tests::repo().join("tests/fixtures/scenarios"),
+        )
+        .unwrap(),
+    );
+    let addr = app::start(cfg).await.unwrap().addr;
+    let list = get(addr, "/api/scenarios").await;
+    let names: Vec<&str> = list
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    assert!(
+        names.contains(&"long-bend") && names.contains(&"bend-1d"),
+        "{names:?}"
+    );
+    let preview = get(addr, "/api/scenarios/long-bend/scene?seed=3").await;
+    assert_eq!(preview["type"], "scene", "{preview}");
+    assert_eq!(preview["scenario"], "long-bend");
+    assert_eq!(preview["max_steps"], 12000);
+    assert!(preview["centerline"].as_array().unwrap().len() > 100);
+    for (path, code) in [
+        ("/api/scenarios/no-such-pipe/scene", "bad_scenario"),
+        (
+            "/api/scenarios/..%2F..%2Fetc%2Fpasswd/scene",
+            "bad_scenario",
+        ),
+        ("/api/scenarios/long-bend/scene?seed=-1", "bad_query"),
+    ] {
+        let (status, body) = get_text(addr, path).await;
+        let v: Value = serde_json::from_str(&body).unwrap_or(Value::Null);
+        assert_eq!(v["code"], code, "{path}: {status} {body}");
+    }
+    let (status, info) = create(
+        addr,
+        json!({"scenario": "long-bend", "controller": "naive-drive", "speed": 16.0}),
+    )
+    .await;
+    assert_eq!(status, 201, "{info}");
+    let (status, refused) = create(
+        addr,
+        json!({"scenario": "tests/fixtures/scenarios/long-bend.toml", "controller": "human"}),
+    )
+    .await;
+    assert_eq!(
+        (status, refused["code"].as_str()),
+        (400, Some("bad_scenario")),
+        "{refused}"
+    );
+}

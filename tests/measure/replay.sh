@@ -5,7 +5,9 @@
 #     minutes of simulated time) at 16x, sampling the server's resident memory (VmRSS) every
 #     2 s until the episode ends;
 #   - then fetches what the replay page fetches to open it (info, scene, the 2000-row series
-#     and the first 200-frame chunk, at once), and a chunk from the middle, timing each.
+#     and the first 200-frame chunk, at once), and a chunk from the middle, timing each;
+#   - and, with node and Chromium (tests/browser's npm packages), opens the replay in the page
+#     (tests/measure/open-replay.mjs) and prints how long it took to show its first frame.
 # Usage: tests/measure/replay.sh   (from the repository root; needs curl and python3)
 set -euo pipefail
 target=${CARGO_TARGET_DIR:-target}
@@ -51,3 +53,7 @@ wait "${fetches[@]}"
 t1=$(date +%s.%N)
 echo "replay open (the four requests at once): $(python3 -c "print(f'{$t1 - $t0:.3f}')") s"
 echo "  a chunk in the middle: $(fetch "/api/replays/$replay/frames?from=6000&count=200")"
+if command -v node >/dev/null && [ -d tests/browser/node_modules/playwright-core ]; then
+  PIRATE_CHROMIUM=${PIRATE_CHROMIUM:-$(command -v chromium || echo /usr/bin/chromium)} \
+    node tests/measure/open-replay.mjs "$base" "$replay"
+fi

@@ -957,3 +957,21 @@ async fn scenarios_of_a_directory_are_listed_previewed_and_run_by_name_only() {
         "{refused}"
     );
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn with_max_replays_only_the_newest_finished_replays_stay() {
+    let dir = temp_dir("server-max-replays");
+    let mut cfg = config(&dir, None, 4);
+    cfg.sessions.max_replays = Some(1);
+    let addr = app::start(cfg).await.unwrap().addr;
+    let first = naive_drive_to_the_end(addr).await;
+    let second = naive_drive_to_the_end(addr).await;
+    let (gone, _) = get_text(addr, &format!("/api/replays/{first}-e1")).await;
+    let (kept, _) = get_text(addr, &format!("/api/replays/{second}-e1")).await;
+    assert_eq!((gone, kept), (404, 200));
+    assert!(!dir
+        .path()
+        .join("recordings")
+        .join(format!("{first}-e1"))
+        .exists());
+}

@@ -39,6 +39,10 @@ pub struct ServeArgs {
     /// Record no `.rrd` files and keep no replays.
     #[arg(long)]
     pub no_recordings: bool,
+    /// Keep at most this many finished episodes' replays and recordings, removing the oldest
+    /// after each episode (default: keep every one).
+    #[arg(long)]
+    pub max_replays: Option<usize>,
     /// Directory of scenario `.toml` files offered besides the bundled ones; every file is
     /// validated at start-up and the server refuses to start if one is invalid, naming each
     /// file and its problem.
@@ -61,6 +65,7 @@ impl Default for ServeArgs {
             web_dir: None,
             recordings: None,
             no_recordings: false,
+            max_replays: None,
             scenarios: None,
             rerun_addr: None,
         }
@@ -112,6 +117,7 @@ impl ServeArgs {
                         .clone()
                         .unwrap_or_else(|| data_dir().join("recordings"))
                 }),
+                max_replays: self.max_replays,
                 rerun_live: self
                     .rerun_addr
                     .as_ref()

@@ -149,6 +149,40 @@ impl ReplayStore {
         }
     }
 
+    /// Removes the oldest finished replays (by when their info was written) beyond the newest
+    /// `keep`, with their recordings; a replay still being written is never touched. Returns
+    /// the ids removed.
+    pub fn prune(&self, keep: usize) -> Vec<String> {
+        let Ok(entries) = std::fs::read_dir(&self.dir) else {
+            return Vec::new();
+        };
+        let mut finished: Vec<(std::time::SystemTime, String)> = entries
+            .filter_map(Result::ok)
+            .filter_map(|e| {
+                let id = e.file_name().to_str()?.to_string();
+                let written = std::fs::metadata(e.path().join(files::META))
+                    .and_then(|m| m.modified())
+                    .ok()?;
+                valid_replay_id(&id).then_some((written, id))
+            })
+            .collect();
+        finished.sort();
+        let excess = finished.len().saturating_sub(keep);
+        finished
+            .into_iter()
+            .take(excess)
+            .filter_map(
+                |(_, id)| match std::fs::remove_dir_all(self.episode_dir(&id)) {
+                    Ok(()) => Some(id),
+                    Err(e) => {
+                        tracing::warn!(replay = %id, "cannot remove the old replay: {e}");
+                        None
+                    }
+                },
+            )
+            .collect()
+    }
+
     /// The recording file of session `session`'s latest episode that has one (the running
     /// episode's, as far as it is written), or the whole-session `SESSION.rrd` an earlier
     /// version of the server wrote.
@@ -164,5 +198,36 @@ impl ReplayStore {
             .take_while(|p| p.is_file())
             .last();
         latest.or_else(|| Some(self.dir.join(format!("{session}.rrd"))).filter(|p| p.is_file()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::{Duration, SystemTime};
+
+    #[test]
+    fn pruning_keeps_the_newest_finished_replays_and_every_unfinished_one() {
+        let dir = std::env::temp_dir().join(format!("pirate-prune-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let store = ReplayStore::new(&dir);
+        let t0 = SystemTime::now() - Duration::from_secs(100);
+        for (i, id) in ["s2-b-e1", "s1-a-e1", "s1-a-e2"].iter().enumerate() {
+            let d = store.episode_dir(id);
+            std::fs::create_dir_all(&d).unwrap();
+            let meta = std::fs::File::create(d.join(files::META)).unwrap();
+            meta.set_modified(t0 + Duration::from_secs(10 * i as u64))
+                .unwrap();
+        }
+        std::fs::create_dir_all(store.episode_dir("s3-c-e1")).unwrap();
+        assert_eq!(store.prune(2), vec!["s2-b-e1".to_string()]);
+        assert!(
+            store.episode_dir("s3-c-e1").is_dir(),
+            "the running episode stays"
+        );
+        assert!(store.episode_dir("s1-a-e2").is_dir());
+        assert!(store.prune(2).is_empty());
+        assert_eq!(store.prune(0).len(), 2);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -6,7 +6,7 @@
 use crate::protocol::replay::{MarkKind, ReplayInfo};
 use crate::protocol::{Frame, Scene};
 use crate::recording::Recorder;
-use crate::replay::{files, replay_id, ReplayWriter};
+use crate::replay::{files, replay_id, ReplayStore, ReplayWriter};
 use std::path::PathBuf;
 
 /// The recording of a session's episodes, one directory each under the recordings directory.
@@ -18,18 +18,22 @@ pub struct EpisodeRecorder {
     replay: Option<(String, ReplayWriter)>,
     /// Episodes finished so far: the next one is number `finished + 1`.
     finished: u32,
+    /// Finished replays kept in the directory (the oldest beyond are removed), all if `None`.
+    keep: Option<usize>,
 }
 
 impl EpisodeRecorder {
     /// Records session `session`'s episodes into `dir`, streaming them to a live rerun
-    /// viewer too when `rerun` has one.
-    pub fn new(session: &str, dir: PathBuf, rerun: Recorder) -> Self {
+    /// viewer too when `rerun` has one; after each finished episode only the newest `keep`
+    /// finished replays of `dir` are kept, when given.
+    pub fn new(session: &str, dir: PathBuf, rerun: Recorder, keep: Option<usize>) -> Self {
         Self {
             session: session.to_string(),
             dir,
             rerun,
             replay: None,
             finished: 0,
+            keep,
         }
     }
 
@@ -88,7 +92,14 @@ impl EpisodeRecorder {
         self.finished += 1;
         let (id, w) = self.replay.take()?;
         match w.finish(info(&id)) {
-            Ok(_) => Some(id),
+            Ok(_) => {
+                if let Some(keep) = self.keep {
+                    for old in ReplayStore::new(&self.dir).prune(keep) {
+                        tracing::info!(replay = %old, "old replay removed (--max-replays {keep})");
+                    }
+                }
+                Some(id)
+            }
             Err(e) => {
                 tracing::warn!(episode = %id, "replay not finished: {e}");
                 None

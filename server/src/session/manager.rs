@@ -36,6 +36,9 @@ pub struct ManagerConfig {
     pub recordings: Option<PathBuf>,
     /// Rerun gRPC url every session is also streamed to live.
     pub rerun_live: Option<String>,
+    /// Most finished replays kept in the recordings directory (the oldest beyond are removed
+    /// after each episode); all when `None`.
+    pub max_replays: Option<usize>,
 }
 
 impl std::fmt::Debug for ManagerConfig {
@@ -47,6 +50,7 @@ impl std::fmt::Debug for ManagerConfig {
             .field("idle_timeout", &self.idle_timeout)
             .field("recordings", &self.recordings)
             .field("rerun_live", &self.rerun_live)
+            .field("max_replays", &self.max_replays)
             .finish()
     }
 }
@@ -60,6 +64,7 @@ impl Default for ManagerConfig {
             idle_timeout: Duration::from_secs(600),
             recordings: None,
             rerun_live: None,
+            max_replays: None,
         }
     }
 }
@@ -293,7 +298,7 @@ impl SessionManager {
         };
         let recording = self.config.recordings.as_ref().and_then(|dir| {
             Recorder::new(&id, self.config.rerun_live.as_deref())
-                .map(|rerun| EpisodeRecorder::new(&id, dir.clone(), rerun))
+                .map(|rerun| EpisodeRecorder::new(&id, dir.clone(), rerun, self.config.max_replays))
                 .map_err(|e| tracing::warn!(session = %id, "not recorded: {e}"))
                 .ok()
         });

@@ -384,6 +384,10 @@ try {
   if (await page.locator("#view3d").isVisible()) throw new Error("study mode shows the 3D view");
   if (!(await page.locator("#study-depth").isVisible())) throw new Error("study mode hides the depth image");
   if (!(await page.locator("#joints-card").isVisible())) throw new Error("study mode hides the joints");
+  for (const hidden of ['[data-plot="reward"]', "#minimap-card", "#progress-card"]) {
+    if (await page.locator(hidden).isVisible()) throw new Error(`study mode shows ${hidden}, which the robot's own sensors do not give`);
+  }
+  if (!(await page.locator('[data-plot="forces"]').isVisible())) throw new Error("study mode hides the wall-force plot");
   await assertDrawn(page, "#study-depth", "study depth image", 4);
   await shot(page, "study-running");
   await waitUntil(page, "the trial to be recorded", () => /Recorded as trial #\d+/.test(document.getElementById("trial-result").textContent), null, 60000);

@@ -1,5 +1,5 @@
 // The time-series plots (uPlot, vendored): joint angles, joint speeds, wheel speeds, wall
-// forces, and reward with progress, each over simulated time with the skill timeline as a
+// forces, and reward with progress (hidden in study mode, as the progress card is), each over simulated time with the skill timeline as a
 // band along its top. Live they show a sliding window of the latest frames; in a replay the
 // whole episode (the server's series) with a line at the frame shown.
 //

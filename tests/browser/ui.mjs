@@ -289,6 +289,19 @@ try {
   if ((await page.locator("#help-keys tr").count()) < 10) throw new Error("the key help is short");
   await shot(page, "key-help");
   await page.click("#help-close");
+  // Driving aids: the steps left, the free mode's mini-map, the straighten preset through the action.
+  const left = await page.locator("#remaining").innerText();
+  if (!/^\d+ steps · /.test(left)) throw new Error(`the steps left read ${left}`);
+  if (!(await page.locator("#minimap-card").isVisible()) || (await page.locator("#next-bend").innerText()) === "") throw new Error("no mini-map in free mode");
+  await page.click('#presets button:text-is("Straighten Vs")');
+  await waitUntil(page, "the straighten preset to open the front V", () => {
+    const values = [...document.querySelectorAll("#commands b")].map((b) => Number(b.textContent));
+    return values[6] < 0 && values[7] < 0;
+  }, null, 5000);
+  log(`aids: ${left} left, ${await page.locator("#next-bend").innerText()}; Straighten Vs opens the front V`);
+  await page.keyboard.down("ArrowDown");
+  await page.waitForTimeout(100);
+  await page.keyboard.up("ArrowDown");
   const after = await number(page, "#progress");
   log(`human progress ${before.toFixed(3)} → ${after.toFixed(3)} m`);
 

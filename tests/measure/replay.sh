@@ -2,13 +2,13 @@
 # Measures what a 10-minute episode costs the server and how fast its replay opens:
 #   - starts `pirate serve` (release build) with the fixture scenarios, in a scratch data dir;
 #   - runs naive-drive on `long-bend` (wedged in the bend until the 12,000-step limit: 10
-#     minutes of simulated time) at 16x, sampling the server's resident memory (VmRSS) every
-#     2 s until the episode ends;
+#     minutes of simulated time) at $SPEED x real time (16 by default; SPEED=1 takes the 10
+#     minutes), sampling the server's resident memory (VmRSS) every 2 s until the episode ends;
 #   - then fetches what the replay page fetches to open it (info, scene, the 2000-row series
 #     and the first 200-frame chunk, at once), and a chunk from the middle, timing each;
 #   - and, with node and Chromium (tests/browser's npm packages), opens the replay in the page
 #     (tests/measure/open-replay.mjs) and prints how long it took to show its first frame.
-# Usage: tests/measure/replay.sh   (from the repository root; needs curl and python3)
+# Usage: [SPEED=1] tests/measure/replay.sh   (from the repository root; needs curl and python3)
 set -euo pipefail
 target=${CARGO_TARGET_DIR:-target}
 pirate="$target/release/pirate"
@@ -24,7 +24,7 @@ for _ in $(seq 100); do curl -sf "$base/api/health" >/dev/null && break; sleep 0
 rss() { awk '/VmRSS/ {print $2}' "/proc/$server/status"; }
 echo "server RSS before the session: $(rss) kB"
 id=$(curl -sf -X POST "$base/api/sessions" -H 'Content-Type: application/json' \
-  -d '{"scenario": "long-bend", "controller": "naive-drive", "speed": 16}' |
+  -d "{\"scenario\": \"long-bend\", \"controller\": \"naive-drive\", \"speed\": ${SPEED:-16}}" |
   python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])')
 start=$(date +%s.%N)
 peak=0

@@ -1,11 +1,12 @@
 """Throughput of the native vector env from Python, against ``pirate bench``.
 
-Steps ``threads`` environments on ``threads`` Rust threads (one each) with the action and
-scenario ``pirate bench`` uses (``eval-5-junction``, seed 0, the clamped robot driving
-forward), for both state sets, and prints one JSON object: environment steps per second
-from Python for each thread count, and, with ``--pirate PATH``, ``pirate bench --json``'s
-single-thread figures run in the same session, with the ratio of each Python figure to the
-Rust one times the threads::
+Steps ``k × threads`` environments on ``threads`` Rust threads (``k`` = ``--envs-per-thread``,
+1 and 4 by default) with the action and scenario ``pirate bench`` uses (``eval-5-junction``,
+seed 0, the clamped robot driving forward), for both state sets, and prints one JSON
+object: environment steps per second from Python for each thread count and ``k`` (keys
+``"THREADS"`` for one env per thread, ``"THREADSxK"`` otherwise), and, with ``--pirate PATH``,
+``pirate bench --json``'s single-thread figures run in the same session, with the ratio of
+each Python figure to the Rust one times the threads::
 
     python python/examples/vector_throughput.py --pirate target/release/pirate
 """
@@ -26,17 +27,20 @@ import pirate_hrl
 DRIVE = np.array([1, 1, 1, 1, 1, 1, 0.3, 0.3, 0, 0.3, 0.3, 0], dtype=np.float32)
 
 
-def rate(state_set: str, threads: int, steps: int) -> float:
-    """Environment steps per second of ``threads`` envs on ``threads`` threads."""
+def rate(state_set: str, threads: int, per_thread: int, steps: int) -> float:
+    """Environment steps per second of ``per_thread × threads`` envs on ``threads`` threads,
+    over ``steps`` env steps per thread."""
+    n = threads * per_thread
     venv = pirate_hrl.make_vec(
-        threads, "flat", threads=threads, scenario="eval-5-junction", state_set=state_set, max_steps=10**9
+        n, "flat", threads=threads, scenario="eval-5-junction", state_set=state_set, max_steps=10**9
     )
-    venv.reset(seed=[0] * threads)
-    actions = np.tile(DRIVE, (threads, 1))
+    venv.reset(seed=[0] * n)
+    actions = np.tile(DRIVE, (n, 1))
+    vector_steps = max(1, steps // per_thread)
     start = time.perf_counter()
-    for _ in range(steps):
+    for _ in range(vector_steps):
         venv.step(actions)
-    return threads * steps / (time.perf_counter() - start)
+    return n * vector_steps / (time.perf_counter() - start)
 
 
 def main() -> dict[str, Any]:
@@ -46,13 +50,19 @@ def main() -> dict[str, Any]:
         "--steps", type=int, default=400, help="vector steps per measurement (as pirate bench's default)"
     )
     p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    p.add_argument(
+        "--envs-per-thread", type=int, nargs="+", default=[1, 4], help="sub-envs per thread (k)"
+    )
     p.add_argument("--pirate", default=None, help="the pirate binary, to run `pirate bench --json` too")
     args = p.parse_args()
     out: dict[str, Any] = {"scenario": "eval-5-junction", "steps": args.steps, "python": {}}
     for threads in args.threads:
-        out["python"][str(threads)] = {
-            f"env_steps_per_s_{s}": round(rate(s, threads, args.steps)) for s in ("kinematic", "visual")
-        }
+        for k in args.envs_per_thread:
+            key = str(threads) if k == 1 else f"{threads}x{k}"
+            out["python"][key] = {
+                f"env_steps_per_s_{s}": round(rate(s, threads, k, args.steps))
+                for s in ("kinematic", "visual")
+            }
     if args.pirate:
         bench = json.loads(
             subprocess.run(
@@ -61,7 +71,7 @@ def main() -> dict[str, Any]:
         )
         out["pirate_bench"] = bench
         out["ratio_to_bench_times_threads"] = {
-            t: {k: round(v / (bench[k] * int(t)), 3) for k, v in figures.items()}
+            t: {k: round(v / (bench[k] * int(t.split("x")[0])), 3) for k, v in figures.items()}
             for t, figures in out["python"].items()
         }
     print(json.dumps(out))

@@ -1,4 +1,4 @@
-//! [`VecCore`]: `n` environments stepped together on a rayon pool of Rust threads (the GIL is
+//! [`VecCore`]: `n` environments stepped together on Rust threads (the GIL is
 //! released by the caller), with Gymnasium 1.x's default autoreset mode, `NEXT_STEP`: a
 //! sub-env whose episode ended in step t returns that episode's last observation in step t;
 //! in step t+1 it is reset instead of stepped (its action is ignored) and returns the new

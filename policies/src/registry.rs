@@ -60,11 +60,27 @@ pub enum RegistryError {
     },
 }
 
+/// What kind of agent a registry entry is, for listing agents in groups.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AgentGroup {
+    /// Needs no files: the scripted expert and the baselines.
+    BuiltIn,
+    /// A learned flat policy (one model, Table I modes).
+    Flat,
+    /// A learned master over skills (a master card).
+    Hierarchical,
+    /// One learned skill under the scripted master and the other two scripted skills.
+    Skill,
+}
+
 /// A registered agent's name and what it does.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct AgentInfo {
     /// The name `agent` takes.
     pub name: String,
+    /// What kind of agent it is.
+    pub group: AgentGroup,
     /// One line saying what the agent does.
     pub description: String,
     /// Whether it runs skills under a master, so a human can be the master instead.
@@ -113,6 +129,7 @@ impl Entry {
         Self {
             info: AgentInfo {
                 name: name.to_string(),
+                group: AgentGroup::BuiltIn,
                 description: description.to_string(),
                 hierarchical: false,
                 state_set: StateSet::Kinematic,
@@ -180,6 +197,11 @@ fn model_entry(d: Discovered, dir: PathBuf) -> Entry {
     let name = card.name.clone();
     let card_path = d.card_path;
     let hierarchical = card.role != Role::Flat;
+    let group = match card.role {
+        Role::Flat => AgentGroup::Flat,
+        Role::Master => AgentGroup::Hierarchical,
+        Role::Skill => AgentGroup::Skill,
+    };
     let (skills_card, skills_path, skills_dir) = (card.clone(), card_path.clone(), dir.clone());
     let (state_set, depth) = (card.state_set, card.depth_size());
     let mut entry = Entry::new(&name, &description, move || {
@@ -187,6 +209,7 @@ fn model_entry(d: Discovered, dir: PathBuf) -> Entry {
     });
     entry.info.state_set = state_set;
     entry.info.depth = depth;
+    entry.info.group = group;
     if hierarchical {
         entry.with_skills(move || {
             model_skills(&skills_card, &skills_path, &skills_dir)
@@ -383,6 +406,11 @@ mod tests {
             assert!(names.contains(&n), "{n} missing from {names:?}");
         }
         assert!(!names.contains(&"no-model"));
+        let group = |n: &str| listed.iter().find(|a| a.name == n).map(|a| a.group);
+        assert_eq!(group("scripted"), Some(AgentGroup::BuiltIn));
+        assert_eq!(group("tiny-flat"), Some(AgentGroup::Flat));
+        assert_eq!(group("tiny-exit"), Some(AgentGroup::Skill));
+        assert_eq!(group("tiny-master"), Some(AgentGroup::Hierarchical));
         let flat = listed.iter().find(|a| a.name == "tiny-flat").unwrap();
         assert!(
             flat.description.contains("ONNX flat"),

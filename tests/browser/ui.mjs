@@ -230,6 +230,24 @@ try {
   await waitUntil(page, "the scenario list", () => document.querySelectorAll("#scenario option").length > 3);
   await shot(page, "empty");
 
+  // 0. The controllers are grouped by kind, each agent with its card's description.
+  const groups = await page.evaluate(() =>
+    [...document.querySelectorAll("#controller optgroup")].map((g) => ({
+      label: g.label,
+      values: [...g.querySelectorAll("option")].map((o) => o.value),
+      described: [...g.querySelectorAll("option")].every((o) => o.value === "human" || o.title.length > 0),
+    })),
+  );
+  const groupOf = (value) => groups.find((g) => g.values.includes(value))?.label;
+  if (groupOf("agent:scripted") !== "Built-in agents" || groupOf("human") !== "Human") {
+    throw new Error(`controller groups: ${JSON.stringify(groups.map((g) => g.label))}`);
+  }
+  if (groupOf("agent:hrl-visual-enter-turn") !== "Learned skills (under the scripted master)") {
+    throw new Error(`a learned skill is not in the skills group: ${JSON.stringify(groups)}`);
+  }
+  if (!groups.every((g) => g.described)) throw new Error("an agent option has no description");
+  log(`controller groups: ${groups.map((g) => `${g.label} (${g.values.length})`).join(", ")}`);
+
   // 1. An agent drives; its progress rises in the panel.
   const agentId = await startSession(page, { scenario: "eval-5-junction", controller: "agent:scripted", speed: 4 });
   log(`agent session ${agentId}`);

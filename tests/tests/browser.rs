@@ -3,8 +3,10 @@
 //! ones, then runs `node tests/browser/ui.mjs BASE_URL ARTIFACT_DIR DOCS_DIR` (Debian
 //! `chromium`, npm `playwright-core` and `pngjs` pinned in `tests/browser/package-lock.json`),
 //! which drives the UI and saves a screenshot of every step under `target/browser-artifacts/`,
-//! and the README's screenshots of the live view, the replay and the plots in
-//! `docs/screenshots/`.
+//! and the README's screenshots of the live view, the replay and the plots: into
+//! `docs/screenshots/` when `PIRATE_SCREENSHOTS` is set (`PIRATE_SCREENSHOTS=1 cargo test
+//! --release -p pirate-tests --test browser` regenerates them), else next to the other
+//! artifacts, so that a test run leaves the tree as it found it.
 //!
 //! Missing npm packages are installed first (`npm ci` in `tests/browser`). Without chromium,
 //! node or npm the test is ignored, with the reason in the test summary (the build script
@@ -78,6 +80,19 @@ fn install_packages(dir: &Path) {
     assert!(still.is_empty(), "npm ci left {still:?} missing");
 }
 
+/// Set, the browser test writes the README's screenshots into `docs/screenshots/`.
+const SCREENSHOTS: &str = "PIRATE_SCREENSHOTS";
+
+/// Where the README's screenshots go: `docs/screenshots/` when [`SCREENSHOTS`] is set, else
+/// `artifacts/docs`.
+fn screenshot_dir(artifacts: &Path) -> PathBuf {
+    if probe::required(SCREENSHOTS) {
+        repo().join("docs/screenshots")
+    } else {
+        artifacts.join("docs")
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[cfg_attr(
     no_browser,
@@ -120,7 +135,7 @@ async fn the_ui_drives_watches_studies_and_shows_results_in_chromium() {
     node.arg(repo().join("tests/browser/ui.mjs"))
         .arg(&base)
         .arg(&artifacts)
-        .arg(repo().join("docs/screenshots"))
+        .arg(screenshot_dir(&artifacts))
         .env(probe::CHROMIUM, &chromium)
         .kill_on_drop(true);
     let output = tokio::time::timeout(TIMEOUT, node.output())

@@ -10,11 +10,28 @@ import { controllerLabel } from "./vocab.js";
 /** The scenario chosen when the page opens, if the server has it. */
 const PREFERRED_SCENARIO = "eval-5-junction";
 
-function option(value, text) {
+function option(value, text, title = "") {
   const o = document.createElement("option");
   o.value = value;
   o.textContent = text;
+  if (title) o.title = title;
   return o;
+}
+
+/** The controller list's groups: each agent `group` of `GET /api/agents`, in this order. */
+const GROUPS = [
+  ["built_in", "Built-in agents"],
+  ["hierarchical", "Learned hierarchical agents"],
+  ["flat", "Learned flat agents"],
+  ["skill", "Learned skills (under the scripted master)"],
+];
+
+/** An `<optgroup>` labelled `label` holding `options`. */
+function group(label, options) {
+  const g = document.createElement("optgroup");
+  g.label = label;
+  g.append(...options);
+  return g;
 }
 
 export class NewSessionForm {
@@ -45,12 +62,23 @@ export class NewSessionForm {
     const sel = $("scenario");
     sel.replaceChildren(...this.scenarios.map((s) => option(s.name, `${s.name} · ${s.summary}`)));
     if (this.scenarios.some((s) => s.name === PREFERRED_SCENARIO)) sel.value = PREFERRED_SCENARIO;
-    const options = [option("human", "Human · keyboard / gamepad")];
-    for (const a of this.agents) options.push(option(`agent:${a.name}`, `Agent · ${a.name}`));
-    for (const a of this.agents.filter((x) => x.hierarchical)) {
-      options.push(option(`master:${a.name}`, `Human as master · ${a.name}'s skills`));
+    const groups = [group("Human", [option("human", "Human · keyboard / gamepad")])];
+    for (const [id, label] of GROUPS) {
+      const members = this.agents.filter((a) => a.group === id);
+      if (members.length) {
+        groups.push(group(label, members.map((a) => option(`agent:${a.name}`, `Agent · ${a.name}`, a.description))));
+      }
     }
-    $("controller").replaceChildren(...options);
+    const masters = this.agents.filter((x) => x.hierarchical);
+    if (masters.length) {
+      groups.push(
+        group(
+          "Human as master",
+          masters.map((a) => option(`master:${a.name}`, `Human as master · ${a.name}'s skills`, a.description)),
+        ),
+      );
+    }
+    $("controller").replaceChildren(...groups);
     this.describe();
   }
 

@@ -7,7 +7,7 @@ use super::{
     DEFAULT_FRAME_HZ, HUMAN_CONTROLLER, MAX_BODY_BYTES, MAX_FRAME_HZ, MAX_NAME_CHARS,
     MAX_OPERATOR_CHARS,
 };
-use pirate_policies::registry::AgentInfo;
+use pirate_policies::registry::{AgentGroup, AgentInfo};
 use pirate_sim::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 
@@ -260,6 +260,9 @@ pub struct AgentEntry {
     /// Whether it runs skills under a master, so a session can have a human master.
     #[serde(default)]
     pub hierarchical: bool,
+    /// What kind of agent it is: `built_in`, `flat`, `hierarchical` (a learned master) or
+    /// `skill` (one learned skill under the scripted master).
+    pub group: AgentGroup,
 }
 
 impl From<&AgentInfo> for AgentEntry {
@@ -268,6 +271,7 @@ impl From<&AgentInfo> for AgentEntry {
             name: info.name.clone(),
             description: info.description.clone(),
             hierarchical: info.hierarchical,
+            group: info.group,
         }
     }
 }

@@ -7,6 +7,7 @@ use pirate_server::session::ManagerConfig;
 use pirate_tests::{temp_dir, TempDir};
 use serde_json::{json, Value};
 use std::net::SocketAddr;
+use std::os::unix::process::CommandExt;
 use std::time::{Duration, Instant};
 use tokio_tungstenite::tungstenite::Message;
 
@@ -411,6 +412,20 @@ fn no_rerun(e: std::io::Error) -> String {
 }
 
 /// `rerun rrd verify` accepts a finished session's recording as the server serves it.
+/// A child process and its process group, ended (every process in the group) when this is
+/// dropped, on every path out of a test, a failing one included.
+struct ProcessGroup(std::process::Child);
+
+impl Drop for ProcessGroup {
+    fn drop(&mut self) {
+        let group = format!("-{}", self.0.id());
+        let _ = std::process::Command::new("kill")
+            .args(["-TERM", "--", &group])
+            .status();
+        let _ = self.0.wait();
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[cfg_attr(
     no_rerun,
@@ -634,14 +649,19 @@ async fn a_live_rerun_viewer_receives_the_session() {
     let port = free_port();
     let saved = dir.path().join("live.rrd");
     // `rerun --save` listens for SDK connections and writes what arrives to a file.
-    let mut child = std::process::Command::new("rerun")
-        .arg("--save")
-        .arg(&saved)
-        .args(["--port", &port.to_string()])
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap_or_else(|e| panic!("{}", no_rerun(e)));
+    // In a process group of its own: `rerun` on PATH may be a wrapper that runs the viewer
+    // as its child, which killing the wrapper alone would leave running.
+    let _viewer = ProcessGroup(
+        std::process::Command::new("rerun")
+            .arg("--save")
+            .arg(&saved)
+            .args(["--port", &port.to_string()])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .process_group(0)
+            .spawn()
+            .unwrap_or_else(|e| panic!("{}", no_rerun(e))),
+    );
     let deadline = Instant::now() + Duration::from_secs(20);
     while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
         assert!(Instant::now() < deadline, "rerun never listened on {port}");
@@ -662,8 +682,6 @@ async fn a_live_rerun_viewer_receives_the_session() {
         }
         tokio::time::sleep(Duration::from_millis(250)).await;
     };
-    let _ = child.kill();
-    let _ = child.wait();
     assert!(
         bytes.starts_with(b"RRF2"),
         "{} bytes, not an .rrd",

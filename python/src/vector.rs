@@ -1,13 +1,12 @@
-//! [`VecCore`]: `n` environments stepped together on Rust threads (the GIL is
+//! [`VecCore`]: `n` environments stepped together on a rayon pool of Rust threads (the GIL is
 //! released by the caller), with Gymnasium 1.x's default autoreset mode, `NEXT_STEP`: a
 //! sub-env whose episode ended in step t returns that episode's last observation in step t;
 //! in step t+1 it is reset instead of stepped (its action is ignored) and returns the new
 //! episode's first observation with reward 0, `terminated` and `truncated` false, and the
 //! reset's info.
-//!
-//! Each step splits the envs into `threads` contiguous shares: the caller's thread steps the
-//! first, a scoped thread each of the others, so that no idle worker spins between steps on
-//! a core the envs or the Python thread need.
+
+use rayon::prelude::*;
+use rayon::ThreadPool;
 
 use crate::core::{Core, Transition};
 use crate::error::{Error, Fallible};
@@ -18,7 +17,7 @@ pub struct VecCore {
     cores: Vec<Core>,
     autoreset: Vec<bool>,
     started: bool,
-    threads: usize,
+    pool: Option<ThreadPool>,
 }
 
 impl VecCore {
@@ -32,11 +31,20 @@ impl VecCore {
         let cores = (0..n)
             .map(|_| Core::new(spec))
             .collect::<Fallible<Vec<_>>>()?;
+        let pool = (threads > 1)
+            .then(|| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .thread_name(|i| format!("pirate-env-{i}"))
+                    .build()
+                    .map_err(|e| Error::invalid(format!("cannot start {threads} threads: {e}")))
+            })
+            .transpose()?;
         Ok(Self {
             autoreset: vec![false; n],
-            threads: threads.min(n),
             cores,
             started: false,
+            pool,
         })
     }
 
@@ -97,31 +105,22 @@ impl VecCore {
         Ok(out)
     }
 
-    /// `f` on every env, the shares in parallel; the first error if any failed.
+    /// `f` on every env, in parallel on the pool; the first error if any failed.
     fn each(
         &mut self,
         f: impl Fn(usize, &mut Core) -> Fallible<Transition> + Sync,
     ) -> Fallible<Vec<Transition>> {
-        let share = self.cores.len().div_ceil(self.threads);
-        let run = |first: usize, cores: &mut [Core]| -> Vec<Fallible<Transition>> {
-            cores
-                .iter_mut()
-                .enumerate()
-                .map(|(i, c)| f(first + i, c))
-                .collect()
+        let Self { cores, pool, .. } = self;
+        let results: Vec<Fallible<Transition>> = match pool {
+            Some(pool) => pool.install(|| {
+                cores
+                    .par_iter_mut()
+                    .enumerate()
+                    .map(|(i, c)| f(i, c))
+                    .collect()
+            }),
+            None => cores.iter_mut().enumerate().map(|(i, c)| f(i, c)).collect(),
         };
-        let mut chunks = self.cores.chunks_mut(share).enumerate();
-        let (_, mine) = chunks.next().expect("a vector env has at least one env");
-        let results: Vec<Fallible<Transition>> = std::thread::scope(|scope| {
-            let others: Vec<_> = chunks
-                .map(|(k, cores)| scope.spawn(move || run(k * share, cores)))
-                .collect();
-            let mut out = run(0, mine);
-            for h in others {
-                out.extend(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
-            }
-            out
-        });
         results.into_iter().collect()
     }
 }

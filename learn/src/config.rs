@@ -9,6 +9,7 @@ use pirate_sim::env::layout::StateSet;
 use pirate_sim::sensors::DepthCameraConfig;
 
 use super::error::{read_text, Fallible, LearnError};
+use super::stretch::StretchConfig;
 
 /// What a run trains.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -163,6 +164,10 @@ pub struct EnvSection {
     /// the models directory instead of its own (a second DAgger pass, among earlier clones).
     #[serde(default)]
     pub within_skills_from: Option<String>,
+    /// With `within`: each episode is one stretch of the skill, from where the host hands it
+    /// control to its goal or its failure (`[env.stretch]`); absent: the whole task.
+    #[serde(default)]
+    pub stretch: Option<StretchConfig>,
 }
 
 fn one() -> f32 {
@@ -243,6 +248,9 @@ pub struct NetConfig {
     pub conv_filters: [usize; 2],
     /// Width of the dense layer after the convolutions.
     pub conv_dense: usize,
+    /// A fresh continuous policy's mean starts at the action that holds the posture of the
+    /// episodes' first states (see `hold`), not at 0 (mid-range in position mode).
+    pub start_holding: bool,
 }
 
 impl Default for NetConfig {
@@ -252,6 +260,7 @@ impl Default for NetConfig {
             branch: vec![128, 64],
             conv_filters: [5, 10],
             conv_dense: 64,
+            start_holding: false,
         }
     }
 }
@@ -350,6 +359,12 @@ impl TrainConfig {
                 "`env.within_skills_from` needs `env.within`",
             ));
         }
+        if let Some(stretch) = &self.env.stretch {
+            if self.env.within.is_none() {
+                return Err(LearnError::config("`env.stretch` needs `env.within`"));
+            }
+            stretch.check().map_err(LearnError::config)?;
+        }
         if self.env.within.is_some() && self.regime != Regime::Skill {
             return Err(LearnError::config(
                 "`env.within` is only for regime `skill`",
@@ -428,5 +443,10 @@ state_set = "kinematic"
             .unwrap_err()
             .to_string()
             .contains("needs `env.within`"));
+        let stretch = MINIMAL.replace("[env]", "[env.stretch]\nbonus = 2.0\n[env]");
+        assert!(TrainConfig::from_toml(&stretch)
+            .unwrap_err()
+            .to_string()
+            .contains("`env.stretch` needs `env.within`"));
     }
 }

@@ -3,32 +3,46 @@
 //! trained skill, the step is the learner's. The states the skill sees are the ones it meets
 //! when composed, and the host's own skill labels each of them for behaviour cloning.
 
-use pirate_sim::env::{EnvConfig, Environment, Info, ResetNeeded, Step};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use pirate_sim::env::{EndReason, Env, EnvConfig, Environment, Info, ResetNeeded, Step};
 
 use super::env::{step_as, to_action, ActionSpace, Pipes, TrainEnv};
-use super::error::Fallible;
-use pirate_policies::policy::{Context, Policy};
+use super::error::{Fallible, LearnError};
+use super::stretch::{Stretch, StretchConfig, Verdict};
+use pirate_policies::policy::{Command, Context, Policy};
+use pirate_policies::scripted::sensing::{self, Sensed};
 use pirate_policies::skill::Skill;
 
 /// Tries with fresh seeds before a reset gives up on reaching the trained skill.
 const RESET_TRIES: u64 = 20;
 
-/// Where the host left the episode: at a state of the trained skill, or at its end.
+/// Salt of the RNG that decides which of a task's stretches an episode starts at.
+const SKIP_SALT: u64 = 0x5354_5245_5443_4845;
+
+/// Where the host left the episode: at a switch of control, or at its end.
 enum Handover {
-    /// The trained skill acts next; the rewards the host collected on the way.
-    Skill(f32),
+    /// The skill to act next changed; the rewards the host collected on the way.
+    Switch(f32),
     /// The episode ended under the host, with the step that ended it (rewards summed).
     Ended(Step),
 }
 
-/// The trained skill within tasks run by `host` (a hierarchical agent).
+/// The trained skill within tasks run by `host` (a hierarchical agent). Without a stretch
+/// configuration an episode is the whole task; with one, an episode is one stretch of the
+/// skill (see [`crate::stretch`]).
 pub struct HostedSkillEnv {
     pipes: Pipes,
     host: Box<dyn Policy>,
     skill: Skill,
     obs: Vec<f32>,
     label: Vec<f32>,
+    /// The host's command for the current state, not yet executed.
+    pending: Option<Command>,
     over: bool,
+    stretch: Option<StretchConfig>,
+    running: Option<Stretch>,
 }
 
 impl HostedSkillEnv {
@@ -45,29 +59,49 @@ impl HostedSkillEnv {
             skill,
             obs: Vec::new(),
             label: vec![0.0; 12],
+            pending: None,
             over: false,
+            stretch: None,
+            running: None,
         })
     }
 
-    /// Lets the host act until it hands control to the trained skill (keeping its action as
-    /// the label) or the episode ends.
-    fn advance(&mut self) -> Handover {
+    /// The same env with episodes that are single stretches of the skill, judged by `stretch`.
+    pub fn with_stretches(mut self, stretch: StretchConfig) -> Self {
+        self.stretch = Some(stretch);
+        self
+    }
+
+    /// The robot's environment of the running episode (its world, camera and configuration).
+    pub fn env(&self) -> &Env {
+        self.pipes.env()
+    }
+
+    /// Lets the host act until control switches to the trained skill (`to_skill`), keeping
+    /// its action as the label, or away from it (`!to_skill`); or until the episode ends.
+    fn run_host(&mut self, to_skill: bool) -> Handover {
         let mut reward = 0.0;
         loop {
-            let ctx = Context {
-                obs: &self.obs,
-                env: self.pipes.env(),
-            };
-            let command = match self.host.act(&ctx) {
-                Ok(c) => c,
-                Err(e) => {
-                    tracing::warn!("host agent failed, the episode ends: {e}");
-                    return Handover::Ended(self.end_now(reward));
+            let command = match self.pending.take() {
+                Some(c) => c,
+                None => {
+                    let ctx = Context {
+                        obs: &self.obs,
+                        env: self.pipes.env(),
+                    };
+                    match self.host.act(&ctx) {
+                        Ok(c) => c,
+                        Err(e) => {
+                            tracing::warn!("host agent failed, the episode ends: {e}");
+                            return Handover::Ended(self.end_now(reward));
+                        }
+                    }
                 }
             };
-            if command.skill == Some(self.skill) {
+            if (command.skill == Some(self.skill)) == to_skill {
                 self.label = command.action().to_vec();
-                return Handover::Skill(reward);
+                self.pending = Some(command);
+                return Handover::Switch(reward);
             }
             let step = match step_as(self.pipes.env_mut(), command.skill, command.action()) {
                 Ok(step) => step,
@@ -95,6 +129,62 @@ impl HostedSkillEnv {
             info: self.pipes.env().info(),
         }
     }
+
+    /// Runs the host from a fresh task `seed` to the trained skill's first stretch, and on
+    /// past each stretch with probability `skip` (the host's own skill running it). Whether
+    /// it reached a stretch that the learner takes.
+    fn start(&mut self, seed: u64, skip: f32) -> bool {
+        self.obs = self.pipes.reset(seed).0;
+        self.host.reset(seed);
+        self.pending = None;
+        self.over = false;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ SKIP_SALT);
+        loop {
+            if let Handover::Ended(_) = self.run_host(true) {
+                return false;
+            }
+            if rng.random::<f32>() >= skip {
+                return true;
+            }
+            if let Handover::Ended(_) = self.run_host(false) {
+                return false;
+            }
+        }
+    }
+
+    /// The privileged state of the running episode's world, for judging a stretch.
+    fn sensed(&self) -> Option<Sensed> {
+        self.pipes.env().world().map(sensing::sense)
+    }
+
+    /// Ends or continues the running stretch after the learner's `step`.
+    fn judge_stretch(&mut self, mut step: Step, c: &StretchConfig) -> Step {
+        let sensed = self.sensed();
+        let (Some(running), Some(s)) = (self.running.as_mut(), sensed) else {
+            return step;
+        };
+        let Some(verdict) = running.judge(&s, step.info.succeeded(), c) else {
+            return step;
+        };
+        if step.terminated && !step.info.succeeded() {
+            return step;
+        }
+        step.terminated = verdict.is_terminal();
+        step.truncated = !verdict.is_terminal();
+        match verdict {
+            Verdict::Reached => {
+                step.reward += c.bonus;
+                step.info.end = Some(EndReason::Success);
+            }
+            Verdict::TooLong => step.info.end = Some(EndReason::StepLimit),
+            lost => {
+                step.reward -= c.failure_penalty;
+                step.info.end = None;
+                step.info.end_detail = Some(format!("{lost:?}"));
+            }
+        }
+        step
+    }
 }
 
 impl Environment for HostedSkillEnv {
@@ -111,12 +201,15 @@ impl Environment for HostedSkillEnv {
     }
 
     fn reset(&mut self, seed: u64) -> (Vec<f32>, Info) {
+        let skip = self.stretch.as_ref().map_or(0.0, |c| c.skip);
         for k in 0..RESET_TRIES {
             let s = seed.wrapping_add(k.wrapping_mul(0x1_0000_0000));
-            self.obs = self.pipes.reset(s).0;
-            self.host.reset(s);
-            self.over = false;
-            if let Handover::Skill(_) = self.advance() {
+            if self.start(s, skip) {
+                self.running = self
+                    .stretch
+                    .as_ref()
+                    .and_then(|_| self.sensed())
+                    .map(|sensed| Stretch::begin(self.skill, &sensed));
                 return (self.obs.clone(), self.pipes.env().info());
             }
         }
@@ -129,13 +222,19 @@ impl Environment for HostedSkillEnv {
         if self.over {
             return Ok(self.end_now(0.0));
         }
+        self.pending = None;
         let step = step_as(self.pipes.env_mut(), Some(self.skill), &to_action(values))?;
         self.obs.clone_from(&step.obs);
+        if let Some(c) = self.stretch.clone() {
+            let step = self.judge_stretch(step, &c);
+            self.over = step.terminated || step.truncated;
+            return Ok(step);
+        }
         if step.terminated || step.truncated {
             return Ok(step);
         }
-        Ok(match self.advance() {
-            Handover::Skill(more) => Step {
+        Ok(match self.run_host(true) {
+            Handover::Switch(more) => Step {
                 obs: self.obs.clone(),
                 reward: step.reward + more,
                 info: self.pipes.env().info(),
@@ -150,7 +249,17 @@ impl Environment for HostedSkillEnv {
 }
 
 impl TrainEnv for HostedSkillEnv {
+    /// The host's own skill's action for the current state (asked of the host once per state).
     fn expert_action(&mut self) -> Fallible<Vec<f32>> {
+        if self.pending.is_none() && !self.over {
+            let ctx = Context {
+                obs: &self.obs,
+                env: self.pipes.env(),
+            };
+            let command = self.host.act(&ctx).map_err(LearnError::Expert)?;
+            self.label = command.action().to_vec();
+            self.pending = Some(command);
+        }
         Ok(self.label.clone())
     }
 }
@@ -189,5 +298,58 @@ mod tests {
         );
         assert!(last.info.progress_m > 2.0);
         assert!(steps < 2000, "{steps} Enter Turn steps");
+    }
+
+    /// Runs `episodes` stretches of `skill` driven by `act` (given the env); returns the
+    /// verdict-like outcome (success, failure detail, or cut) and length of each.
+    fn stretches(
+        skill: Skill,
+        scenario: &str,
+        episodes: u64,
+        mut act: impl FnMut(&mut HostedSkillEnv) -> Vec<f32>,
+    ) -> Vec<(String, u32)> {
+        let host = registry::Registry::bundled().agent("scripted").unwrap();
+        let mut env =
+            HostedSkillEnv::new(&[scenario.to_string()], &EnvConfig::default(), host, skill)
+                .unwrap()
+                .with_stretches(StretchConfig::default());
+        (0..episodes)
+            .map(|k| {
+                env.reset(1000 + k);
+                let mut n = 0;
+                loop {
+                    let a = act(&mut env);
+                    let step = env.step(&a).unwrap();
+                    n += 1;
+                    if step.terminated || step.truncated {
+                        let how = match (step.info.end, step.info.end_detail) {
+                            (Some(e), _) => e.to_string(),
+                            (None, Some(d)) => d,
+                            (None, None) => "?".into(),
+                        };
+                        return (how, n);
+                    }
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn stretches_end_at_the_skills_goal_or_when_the_robot_loses_it() {
+        for skill in Skill::ALL {
+            let expert = stretches(skill, "dynamic-3-junction", 8, |e| {
+                e.expert_action().unwrap()
+            });
+            let reached = expert.iter().filter(|(how, _)| how == "success").count();
+            // The scripted skills reach their own goal from the states the host hands over.
+            assert!(reached >= 6, "{skill}: {expert:?}");
+            assert!(expert.iter().all(|(_, n)| *n <= 400), "{skill}: {expert:?}");
+        }
+        // Doing nothing in a turn unclamps the robot: the stretch fails long before its cut.
+        let limp = stretches(Skill::EnterTurn, "dynamic-3-junction", 4, |_| vec![0.0; 12]);
+        assert!(
+            limp.iter().all(|(how, n)| how != "success" && *n < 100),
+            "{limp:?}"
+        );
     }
 }

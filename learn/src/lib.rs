@@ -12,6 +12,7 @@ pub mod curve;
 pub mod env;
 pub mod error;
 pub mod export;
+pub mod hold;
 pub mod hosted;
 pub mod imitation;
 pub mod learner;
@@ -21,6 +22,7 @@ pub mod plot;
 pub mod ppo;
 pub mod run;
 pub mod simul;
+pub mod stretch;
 #[cfg(test)]
 pub(crate) mod toy;
 pub mod vec_env;

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use pirate_sim::env::{EnvConfig, RewardWeights, StateSet};
+use pirate_sim::robot::{ControlMode, DEFAULT_MODES, NUM_ACTUATORS};
 
 use super::checkpoint;
 use super::config::{Regime, TrainConfig, WarmStartConfig};
@@ -14,6 +15,7 @@ use super::curve::{self, CurveRow, CurveWriter, CURVE_FILE};
 use super::env::{MasterEnv, PipeEnv, TrainEnv};
 use super::error::{create_dir, write_file, write_pretty_json, Fallible, LearnError};
 use super::export;
+use super::hold;
 use super::hosted::HostedSkillEnv;
 use super::imitation;
 use super::learner::Learner;
@@ -85,7 +87,11 @@ pub fn build_envs(config: &TrainConfig) -> Fallible<Vec<Box<dyn TrainEnv>>> {
                     if let Some(host) = &config.env.within {
                         let host =
                             host_agent(host, config.env.within_skills_from.as_deref(), skill)?;
-                        return Ok(Box::new(HostedSkillEnv::new(scenarios, &env, host, skill)?));
+                        let hosted = HostedSkillEnv::new(scenarios, &env, host, skill)?;
+                        return Ok(match &config.env.stretch {
+                            Some(stretch) => Box::new(hosted.with_stretches(stretch.clone())),
+                            None => Box::new(hosted),
+                        });
                     }
                     let pipe = PipeEnv::new(scenarios, &env, Some(skill))?;
                     if expert {
@@ -292,9 +298,26 @@ pub fn trainer(config: &TrainConfig, run_dir: &Path) -> Fallible<(Box<dyn Run>, 
     let wall = if resume {
         checkpoint::load(&mut t, run_dir)?
     } else {
+        if let Some(modes) = held_modes(config) {
+            let action = hold::hold_action(&modes, t.envs.obs(), &env_config(config).robot);
+            hold::start_at(&mut t.learner, &action)?;
+        }
         0.0
     };
     Ok((Box::new(t), wall))
+}
+
+/// The control modes whose posture a fresh policy starts holding (`net.start_holding`): the
+/// skill's, or Table I's for a flat policy; none for a master.
+fn held_modes(config: &TrainConfig) -> Option<[ControlMode; NUM_ACTUATORS]> {
+    if !config.net.start_holding {
+        return None;
+    }
+    match config.regime {
+        Regime::Srl => Some(DEFAULT_MODES),
+        Regime::Skill => config.skill.map(Skill::modes),
+        Regime::Master | Regime::HrlSimul => None,
+    }
 }
 
 /// A fresh trainer whose learner is first warm-started by behaviour cloning over `envs`; the

@@ -194,24 +194,7 @@ mod tests {
     /// The robot, 0.55 m long, with its nose at `nose` (m), straight along a network with
     /// one left bend from 1.0 to 1.3 m.
     fn robot_at(nose: Real) -> Sensed {
-        let module_s = std::array::from_fn(|i| nose - 0.04 - 0.094 * i as Real);
-        Sensed {
-            module_s,
-            nose_s: nose,
-            tail_s: nose - 0.55,
-            joints: [0.0; 6],
-            speeds: [0.0; 6],
-            clamped: [true; 2],
-            pressed: [true; 6],
-            bends: vec![Bend {
-                index: 0,
-                s_start: 1.0,
-                s_end: 1.3,
-                inward: Vector::Y,
-                climbing: false,
-            }],
-            front_roll_error: Some(0.0),
-        }
+        Sensed::straight_at(nose, vec![Bend::level(0, 1.0, 1.3, Vector::Y)])
     }
 
     #[test]

@@ -31,6 +31,20 @@ pub struct Bend {
     pub climbing: bool,
 }
 
+impl Bend {
+    /// A bend that is not climbing, number `index`, from `s_start` to `s_end` (m), turning
+    /// towards `inward`.
+    pub fn level(index: usize, s_start: Real, s_end: Real, inward: Vector) -> Self {
+        Self {
+            index,
+            s_start,
+            s_end,
+            inward,
+            climbing: false,
+        }
+    }
+}
+
 /// The bends of `network` in travel order.
 pub fn bends(network: &PipeNetwork) -> Vec<Bend> {
     network
@@ -135,6 +149,23 @@ impl Sensed {
         let closed = self.joints[joint].abs() > outer_clamp - GRIP_TOLERANCE
             || self.speeds[joint].abs() < STOPPED_BELOW;
         self.clamped[v] || (self.pressed[outer_wheel] && self.pressed[apex_wheel] && closed)
+    }
+
+    /// The robot lying straight along the centerline of a network with `bends`, its nose at
+    /// arclength `nose` (m), both Vs clamped and every wheel pressing: a reference state for
+    /// checking rules and judges without a simulation.
+    pub fn straight_at(nose: Real, bends: Vec<Bend>) -> Self {
+        Self {
+            module_s: std::array::from_fn(|i| nose - 0.04 - 0.094 * i as Real),
+            nose_s: nose,
+            tail_s: nose - 0.55,
+            joints: [0.0; 6],
+            speeds: [0.0; 6],
+            clamped: [true; 2],
+            pressed: [true; 6],
+            bends,
+            front_roll_error: Some(0.0),
+        }
     }
 
     /// The first bend the tail has not yet cleared by `margin` metres.

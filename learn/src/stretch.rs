@@ -1,0 +1,252 @@
+//! A skill episode built around the skill's own goal (a *stretch*): it starts where the host
+//! hands control to the skill inside a whole task, ends with success and a bonus where the
+//! skill's hand-off condition ([`handoff::goal_reached`]) holds for the bend it started on,
+//! and ends with failure when the robot has clearly lost it: slid back, no V gripping for
+//! too long, or no progress for too long.
+
+use serde::{Deserialize, Serialize};
+
+use pirate_policies::handoff;
+use pirate_policies::scripted::sensing::{Bend, Sensed};
+use pirate_policies::skill::Skill;
+
+/// How a stretch is judged; every field has a default, so `[env.stretch]` alone turns it on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StretchConfig {
+    /// Probability that the host runs one of the skill's stretches itself before the episode
+    /// starts, so that episodes start at every bend of a network, not only the first.
+    pub skip: f32,
+    /// Reward added at the step that reaches the goal.
+    pub bonus: f32,
+    /// Reward added (subtracted when positive) at the step that loses the stretch.
+    pub failure_penalty: f32,
+    /// Steps after which an unfinished stretch is cut (truncated, not failed).
+    pub max_steps: u32,
+    /// Failure when the nose is this far behind the furthest it reached (m).
+    pub slide_back_m: f32,
+    /// Failure when neither V has been clamped for this many steps in a row.
+    pub unclamped_steps: u32,
+    /// Failure when the nose has not gained [`StretchConfig::stall_m`] for this many steps.
+    pub stall_steps: u32,
+    /// The gain that counts as progress for `stall_steps` (m).
+    pub stall_m: f32,
+}
+
+impl Default for StretchConfig {
+    fn default() -> Self {
+        Self {
+            skip: 0.5,
+            bonus: 5.0,
+            failure_penalty: 0.0,
+            max_steps: 400,
+            slide_back_m: 0.15,
+            unclamped_steps: 60,
+            stall_steps: 200,
+            stall_m: 0.01,
+        }
+    }
+}
+
+impl StretchConfig {
+    /// Names the first field out of range.
+    pub fn check(&self) -> Result<(), &'static str> {
+        let checks = [
+            (
+                (0.0..1.0).contains(&self.skip),
+                "`env.stretch.skip` must be in [0, 1)",
+            ),
+            (self.bonus.is_finite(), "`env.stretch.bonus` must be finite"),
+            (
+                self.failure_penalty.is_finite(),
+                "`env.stretch.failure_penalty` must be finite",
+            ),
+            (
+                self.max_steps > 0,
+                "`env.stretch.max_steps` must be positive",
+            ),
+            (
+                self.slide_back_m > 0.0 && self.stall_m > 0.0,
+                "`env.stretch.slide_back_m` and `stall_m` must be positive",
+            ),
+            (
+                self.unclamped_steps > 0 && self.stall_steps > 0,
+                "`env.stretch.unclamped_steps` and `stall_steps` must be positive",
+            ),
+        ];
+        checks
+            .iter()
+            .find(|(ok, _)| !ok)
+            .map_or(Ok(()), |(_, why)| Err(*why))
+    }
+}
+
+/// How a stretch ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// The skill's goal was reached (or, with no bend left, the end of the network).
+    Reached,
+    /// The nose fell back [`StretchConfig::slide_back_m`] behind its best.
+    SlidBack,
+    /// Neither V was clamped for [`StretchConfig::unclamped_steps`].
+    Unclamped,
+    /// No progress for [`StretchConfig::stall_steps`].
+    Stalled,
+    /// [`StretchConfig::max_steps`] passed without an end: cut, not failed.
+    TooLong,
+}
+
+impl Verdict {
+    /// Whether the stretch ended for good (everything but [`Verdict::TooLong`]).
+    pub fn is_terminal(self) -> bool {
+        self != Verdict::TooLong
+    }
+
+    /// Whether it is a failure (lost, not cut).
+    pub fn is_failure(self) -> bool {
+        matches!(
+            self,
+            Verdict::SlidBack | Verdict::Unclamped | Verdict::Stalled
+        )
+    }
+}
+
+/// One running stretch: the skill, the bend it works on, and the counters of its failures.
+#[derive(Clone, Debug)]
+pub struct Stretch {
+    skill: Skill,
+    bend: Option<Bend>,
+    best_nose: f32,
+    steps: u32,
+    unclamped: u32,
+    since_gain: u32,
+    gain_from: f32,
+}
+
+impl Stretch {
+    /// A stretch of `skill` starting at state `s`, working on the rules' focus there.
+    pub fn begin(skill: Skill, s: &Sensed) -> Self {
+        Self {
+            skill,
+            bend: handoff::focus(s),
+            best_nose: s.nose_s,
+            steps: 0,
+            unclamped: 0,
+            since_gain: 0,
+            gain_from: s.nose_s,
+        }
+    }
+
+    /// The bend the stretch works on (none: Clamp Drive to the end of the network).
+    pub fn bend(&self) -> Option<&Bend> {
+        self.bend.as_ref()
+    }
+
+    /// Counts one step that led to state `s` (`at_end`: the env reached its end point) and
+    /// says whether the stretch is over.
+    pub fn judge(&mut self, s: &Sensed, at_end: bool, c: &StretchConfig) -> Option<Verdict> {
+        self.steps += 1;
+        let reached = match &self.bend {
+            Some(b) => handoff::goal_reached(self.skill, s, b),
+            None => false,
+        };
+        if reached || at_end {
+            return Some(Verdict::Reached);
+        }
+        self.best_nose = self.best_nose.max(s.nose_s);
+        if s.nose_s < self.best_nose - c.slide_back_m {
+            return Some(Verdict::SlidBack);
+        }
+        self.unclamped = if s.clamped.iter().any(|c| *c) {
+            0
+        } else {
+            self.unclamped + 1
+        };
+        if self.unclamped >= c.unclamped_steps {
+            return Some(Verdict::Unclamped);
+        }
+        if s.nose_s >= self.gain_from + c.stall_m {
+            self.gain_from = s.nose_s;
+            self.since_gain = 0;
+        } else {
+            self.since_gain += 1;
+        }
+        if self.since_gain >= c.stall_steps {
+            return Some(Verdict::Stalled);
+        }
+        (self.steps >= c.max_steps).then_some(Verdict::TooLong)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rapier3d::math::Vector;
+
+    /// The robot straight with its nose at `nose` (m) before one left bend from 1.0 to 1.3 m.
+    fn at(nose: f32) -> Sensed {
+        Sensed::straight_at(nose, vec![Bend::level(0, 1.0, 1.3, Vector::Y)])
+    }
+
+    #[test]
+    fn a_stretch_ends_at_its_goal() {
+        let c = StretchConfig::default();
+        let mut st = Stretch::begin(Skill::ClampDrive, &at(0.5));
+        assert_eq!(st.bend().map(|b| b.index), Some(0));
+        assert_eq!(st.judge(&at(0.7), false, &c), None);
+        assert_eq!(st.judge(&at(0.96), false, &c), Some(Verdict::Reached));
+        let mut exit = Stretch::begin(Skill::ExitTurn, &at(1.6));
+        assert_eq!(exit.judge(&at(1.7), false, &c), None);
+        assert_eq!(exit.judge(&at(1.95), false, &c), Some(Verdict::Reached));
+    }
+
+    #[test]
+    fn a_stretch_fails_when_the_robot_loses_it() {
+        let c = StretchConfig::default();
+        let mut slide = Stretch::begin(Skill::ClampDrive, &at(0.5));
+        assert_eq!(slide.judge(&at(0.6), false, &c), None);
+        assert_eq!(slide.judge(&at(0.5), false, &c), None, "within the slack");
+        assert_eq!(slide.judge(&at(0.44), false, &c), Some(Verdict::SlidBack));
+
+        let mut loose = Stretch::begin(Skill::ClampDrive, &at(0.5));
+        let mut open = at(0.5);
+        open.clamped = [false; 2];
+        let ends: Vec<_> = (0..c.unclamped_steps)
+            .map(|_| loose.judge(&open, false, &c))
+            .collect();
+        assert!(ends[..ends.len() - 1].iter().all(Option::is_none));
+        assert_eq!(ends.last(), Some(&Some(Verdict::Unclamped)));
+
+        let mut stuck = Stretch::begin(Skill::ClampDrive, &at(0.5));
+        let mut last = None;
+        for k in 0..c.stall_steps {
+            // Creeping by less than `stall_m` over the whole window is no progress.
+            let creep = 0.5 + 0.009 * k as f32 / c.stall_steps as f32;
+            last = stuck.judge(&at(creep), false, &c);
+            if last.is_some() {
+                break;
+            }
+        }
+        assert_eq!(last, Some(Verdict::Stalled));
+        assert!(Verdict::Stalled.is_failure() && !Verdict::TooLong.is_failure());
+    }
+
+    #[test]
+    fn a_long_stretch_is_cut_and_the_network_end_is_a_goal() {
+        let c = StretchConfig {
+            max_steps: 3,
+            ..StretchConfig::default()
+        };
+        let mut st = Stretch::begin(Skill::ClampDrive, &at(0.1));
+        let v: Vec<_> = [0.2, 0.3, 0.4]
+            .iter()
+            .map(|n| st.judge(&at(*n), false, &c))
+            .collect();
+        assert_eq!(v, vec![None, None, Some(Verdict::TooLong)]);
+        assert!(!Verdict::TooLong.is_terminal());
+        let mut last = Stretch::begin(Skill::ClampDrive, &at(2.0));
+        assert!(last.bend().is_none(), "no bend is left ahead of the tail");
+        assert_eq!(last.judge(&at(2.1), true, &c), Some(Verdict::Reached));
+        assert!(StretchConfig { skip: 1.0, ..c }.check().is_err());
+    }
+}

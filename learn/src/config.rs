@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use pirate_policies::onnx::card::DepthSize;
 use pirate_policies::skill::Skill;
-use pirate_sim::env::layout::StateSet;
+use pirate_sim::env::layout::{Frame, StateSet};
 use pirate_sim::sensors::DepthCameraConfig;
 
 use super::error::{read_text, Fallible, LearnError};
@@ -136,6 +136,9 @@ pub struct EnvSection {
     pub scenarios: Vec<String>,
     /// Kinematic or visual observations.
     pub state_set: StateSet,
+    /// The frame of the kinematic poses (`world`, the default, or `robot`).
+    #[serde(default)]
+    pub frame: Frame,
     /// Depth image size (visual only); absent: the env default.
     #[serde(default)]
     pub depth: Option<DepthSize>,

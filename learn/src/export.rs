@@ -14,7 +14,6 @@ use pirate_policies::onnx::contract::OBS_INPUT;
 use pirate_policies::onnx::graph::{
     attr_int, attr_ints, batch_of, floats, ints, model, node, node_with, value,
 };
-use pirate_sim::env::KINEMATIC_LEN;
 
 /// A tensor's values, flattened.
 fn values(t: &Tensor) -> Fallible<Vec<f32>> {
@@ -114,8 +113,9 @@ pub fn to_onnx(net: &ActorCritic, norm: &Normalizer) -> Fallible<ModelProto> {
         None => "x".to_string(),
         Some(e) => {
             let (w, h) = e.size;
-            let kin = b.slice("x", 0, KINEMATIC_LEN, "kin");
-            let img = b.slice("x", KINEMATIC_LEN, KINEMATIC_LEN + w * h, "img");
+            let kin_len = net.obs_len - w * h;
+            let kin = b.slice("x", 0, kin_len, "kin");
+            let img = b.slice("x", kin_len, net.obs_len, "img");
             b.inits
                 .push(ints("img.shape", &[-1, 1, h as i64, w as i64]));
             b.nodes

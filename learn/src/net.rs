@@ -15,7 +15,6 @@ use rand_distr::{Distribution, Normal};
 
 use super::config::NetConfig;
 use super::env::ActionSpace;
-use pirate_sim::env::KINEMATIC_LEN;
 
 /// The named trainable variables of a network, in a stable order.
 #[derive(Default)]
@@ -147,7 +146,9 @@ impl ActorCritic {
         let mut p = Params::default();
         let (encoder, trunk_in) = match depth {
             Some((w, h)) => {
-                if w < KERNEL + STRIDE || h < KERNEL + STRIDE || obs_len != KINEMATIC_LEN + w * h {
+                // Both convolutions must leave at least one pixel: a side of 13 or more.
+                let fits = |side: usize| side >= KERNEL && conv_out(side) >= KERNEL;
+                if !fits(w) || !fits(h) || obs_len <= w * h {
                     return Err(candle_core::Error::Msg(format!(
                         "visual network: a {w}×{h} image and {obs_len} observation values do not fit"
                     )));
@@ -170,7 +171,7 @@ impl ActorCritic {
                     conv2,
                     dense,
                 };
-                (Some(encoder), KINEMATIC_LEN + net.conv_dense)
+                (Some(encoder), obs_len - w * h + net.conv_dense)
             }
             None => (None, obs_len),
         };
@@ -217,8 +218,9 @@ impl ActorCritic {
         };
         let b = x.dim(0)?;
         let (w, h) = e.size;
-        let kin = x.narrow(1, 0, KINEMATIC_LEN)?;
-        let img = x.narrow(1, KINEMATIC_LEN, w * h)?.reshape((b, 1, h, w))?;
+        let kin_len = x.dim(1)? - w * h;
+        let kin = x.narrow(1, 0, kin_len)?;
+        let img = x.narrow(1, kin_len, w * h)?.reshape((b, 1, h, w))?;
         let f = e.conv1.forward(&img)?.relu()?;
         let f = e.conv2.forward(&f)?.relu()?.flatten_from(1)?;
         let f = e.dense.forward(&f)?.relu()?;

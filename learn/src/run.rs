@@ -33,6 +33,7 @@ pub fn env_config(config: &TrainConfig) -> EnvConfig {
     let e = &config.env;
     EnvConfig {
         state_set: e.state_set,
+        frame: e.frame,
         max_steps: e.max_steps,
         reward: RewardWeights {
             progress: e.progress_weight,
@@ -431,6 +432,7 @@ fn card(
         role,
         skill,
         state_set: c.env.state_set,
+        frame: c.env.frame,
         obs_len: 0,
         depth: depth_size(c),
         training: Training {

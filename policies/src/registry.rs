@@ -16,7 +16,7 @@ use crate::onnx::card::DepthSize;
 use crate::onnx::{self, Discovered, ModelCard, OnnxError, Role, SkillSource};
 use crate::policy::{Policy, PolicyError};
 use crate::skill::Skill;
-use pirate_sim::env::{EnvConfig, StateSet};
+use pirate_sim::env::{EnvConfig, Frame, StateSet};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -87,6 +87,8 @@ pub struct AgentInfo {
     pub hierarchical: bool,
     /// The observations it reads (built-ins: kinematic; a model: its card's).
     pub state_set: StateSet,
+    /// The frame of its kinematic poses (built-ins: world; a model: its card's).
+    pub frame: Frame,
     /// The depth image size of a visual model (absent: the env default).
     pub depth: Option<DepthSize>,
 }
@@ -97,6 +99,7 @@ impl AgentInfo {
     pub fn env_config(&self, base: EnvConfig) -> EnvConfig {
         let mut config = EnvConfig {
             state_set: self.state_set,
+            frame: self.frame,
             ..base
         };
         if let Some(d) = self.depth {
@@ -133,6 +136,7 @@ impl Entry {
                 description: description.to_string(),
                 hierarchical: false,
                 state_set: StateSet::Kinematic,
+                frame: Frame::World,
                 depth: None,
             },
             make: Box::new(make),
@@ -203,11 +207,12 @@ fn model_entry(d: Discovered, dir: PathBuf) -> Entry {
         Role::Skill => AgentGroup::Skill,
     };
     let (skills_card, skills_path, skills_dir) = (card.clone(), card_path.clone(), dir.clone());
-    let (state_set, depth) = (card.state_set, card.depth_size());
+    let (state_set, frame, depth) = (card.state_set, card.frame, card.depth_size());
     let mut entry = Entry::new(&name, &description, move || {
         build_model_agent(&card, &card_path, &dir).map_err(|e| PolicyError::Other(e.to_string()))
     });
     entry.info.state_set = state_set;
+    entry.info.frame = frame;
     entry.info.depth = depth;
     entry.info.group = group;
     if hierarchical {

@@ -41,7 +41,7 @@ class _NativeEnv(gym.Env[np.ndarray, Any]):
         self._description = d
         self._obs_len: int = d.obs_len
         self._first_seed = check_seed(seed)
-        self.observation_space = observation_space(d.state_set, d.depth_size)
+        self.observation_space = observation_space(d.state_set, d.depth_size, d.frame)
         self.action_space = action_space(d.action_kind)
         self._encode = encoder(d.action_kind, None)
 

@@ -1,7 +1,8 @@
 """The Gymnasium spaces of the PIRATE environments (``docs/observation.md``).
 
 The observation is the flat float32 vector the Rust environment returns and the ONNX
-contract's input ``obs`` takes (``policies/ONNX.md``): the 90 kinematic values, then, for
+contract's input ``obs`` takes (``policies/ONNX.md``): the kinematic values (90 in the world
+frame, 89 in the robot's), then, for
 the visual state set, the depth image row-major. Its bounds are per block: the previous
 action in [-1, 1], the depth image in [0, 1], everything else unbounded. (A flat Box and not
 a ``Dict``, so that a policy trained on it is exported as is.) Use
@@ -15,8 +16,13 @@ from gymnasium import spaces
 
 from . import _native
 
-#: Length of the kinematic state set.
+#: Length of the kinematic state set in the world frame (the default frame).
 KINEMATIC_LEN = sum(length for name, length, _, _ in _native.observation_blocks("kinematic", 0))
+
+#: Length of the kinematic state set in the robot's own frame.
+KINEMATIC_ROBOT_LEN = sum(
+    length for name, length, _, _ in _native.observation_blocks("kinematic", 0, "robot")
+)
 
 #: The actuators in action order.
 ACTUATORS: tuple[str, ...] = tuple(_native.actuator_names())
@@ -25,12 +31,13 @@ ACTUATORS: tuple[str, ...] = tuple(_native.actuator_names())
 SKILLS: tuple[str, ...] = tuple(_native.skill_names())
 
 
-def observation_space(state_set: str, depth_size: tuple[int, int]) -> spaces.Box:
-    """The observation space of ``state_set`` with a ``(width, height)`` depth image."""
+def observation_space(state_set: str, depth_size: tuple[int, int], frame: str = "world") -> spaces.Box:
+    """The observation space of ``state_set`` in ``frame`` (``"world"`` or ``"robot"``) with a
+    ``(width, height)`` depth image."""
     width, height = depth_size
     low: list[np.ndarray] = []
     high: list[np.ndarray] = []
-    for _, length, lo, hi in _native.observation_blocks(state_set, width * height):
+    for _, length, lo, hi in _native.observation_blocks(state_set, width * height, frame):
         low.append(np.full(length, lo, dtype=np.float32))
         high.append(np.full(length, hi, dtype=np.float32))
     return spaces.Box(np.concatenate(low), np.concatenate(high), dtype=np.float32)
@@ -52,7 +59,7 @@ def split_observation(obs: np.ndarray, depth_size: tuple[int, int]) -> tuple[np.
     """The kinematic values and the ``(height, width)`` depth image (``None`` if kinematic)
     of one observation, or of a batch along its first axis."""
     width, height = depth_size
-    kinematic = obs[..., :KINEMATIC_LEN]
-    if obs.shape[-1] == KINEMATIC_LEN:
-        return kinematic, None
-    return kinematic, obs[..., KINEMATIC_LEN:].reshape(*obs.shape[:-1], height, width)
+    if obs.shape[-1] in (KINEMATIC_LEN, KINEMATIC_ROBOT_LEN):
+        return obs, None
+    kinematic_len = obs.shape[-1] - width * height
+    return obs[..., :kinematic_len], obs[..., kinematic_len:].reshape(*obs.shape[:-1], height, width)

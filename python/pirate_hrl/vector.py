@@ -83,7 +83,7 @@ class PirateVectorEnv(VectorEnv):
         self._obs_len: int = d.obs_len
         self._encode = encoder(d.action_kind, num_envs)
         self.depth_size: tuple[int, int] = d.depth_size
-        self.single_observation_space = observation_space(d.state_set, d.depth_size)
+        self.single_observation_space = observation_space(d.state_set, d.depth_size, d.frame)
         self.single_action_space = action_space(d.action_kind)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)

@@ -4,7 +4,8 @@
 
 use pirate_learn::env::{MasterEnv, PipeEnv, SimulEnv};
 use pirate_policies::skill::Skill;
-use pirate_sim::env::{Env, EnvConfig, Environment, Info, StateSet, KINEMATIC_LEN};
+use pirate_sim::env::layout::kinematic_len;
+use pirate_sim::env::{Env, EnvConfig, Environment, Info, StateSet};
 use pirate_sim::sensors::DepthCamera;
 
 use crate::action::ActionKind;
@@ -198,7 +199,7 @@ impl Core {
             ));
         }
         if self.config.state_set == StateSet::Visual {
-            return Ok(self.obs[KINEMATIC_LEN..].to_vec());
+            return Ok(self.obs[kinematic_len(self.config.frame)..].to_vec());
         }
         guarded(|| {
             let camera = DepthCamera::new(self.config.camera)

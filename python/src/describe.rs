@@ -18,6 +18,8 @@ pub struct Description {
     pub action_kind: &'static str,
     /// `"kinematic"` or `"visual"`.
     pub state_set: &'static str,
+    /// The frame of the kinematic poses: `"world"` or `"robot"`.
+    pub frame: &'static str,
     /// The depth camera's `(width, height)`.
     pub depth_size: (usize, usize),
     /// The scenario's name or path.
@@ -37,6 +39,7 @@ impl Description {
                 StateSet::Kinematic => "kinematic",
                 StateSet::Visual => "visual",
             },
+            frame: config.frame.name(),
             depth_size: (config.camera.width, config.camera.height),
             scenario: core.scenario().to_string(),
             config_json: serde_json::to_string(config).expect("an EnvConfig serialises"),

@@ -2,15 +2,16 @@
 //! previous action lies in [−1, 1] and the depth image in [0, 1]; every other kinematic
 //! value is unbounded (positions, speeds, noisy readings).
 
-use pirate_sim::env::layout::{DEPTH_BLOCK, KINEMATIC};
+use pirate_sim::env::layout::{kinematic_blocks, Frame, DEPTH_BLOCK};
 use pirate_sim::env::StateSet;
 
 /// One block: name, length, lower and upper bound of each of its values.
 pub type BoundedBlock = (&'static str, usize, f32, f32);
 
-/// The blocks of an observation of `state_set` with a `pixels`-value depth image, in order.
-pub fn blocks(state_set: StateSet, pixels: usize) -> Vec<BoundedBlock> {
-    let mut out: Vec<BoundedBlock> = KINEMATIC
+/// The blocks of an observation of `state_set` in `frame` with a `pixels`-value depth image,
+/// in order.
+pub fn blocks(state_set: StateSet, frame: Frame, pixels: usize) -> Vec<BoundedBlock> {
+    let mut out: Vec<BoundedBlock> = kinematic_blocks(frame)
         .iter()
         .map(|b| match b.name {
             "previous_action" => (b.name, b.len, -1.0, 1.0),

@@ -28,7 +28,7 @@ mod _native {
 
     use pirate_policies::registry;
     use pirate_policies::skill::Skill;
-    use pirate_sim::env::StateSet;
+    use pirate_sim::env::{Frame, StateSet};
     use pirate_sim::robot::ACTUATOR_NAMES;
     use pirate_sim::scenario::bundled_names;
 
@@ -45,12 +45,24 @@ mod _native {
     #[pymodule_export]
     const SOURCE_FINGERPRINT: &str = env!("PIRATE_SOURCE_FINGERPRINT");
 
-    /// The blocks of an observation: `(name, length, low, high)` in order.
+    /// The blocks of an observation: `(name, length, low, high)` in order; `frame` is the
+    /// kinematic poses' frame, `"world"` (the default) or `"robot"`.
     #[pyfunction]
+    #[pyo3(signature = (state_set, pixels, frame = "world"))]
     fn observation_blocks(
         state_set: &str,
         pixels: usize,
+        frame: &str,
     ) -> PyResult<Vec<(&'static str, usize, f32, f32)>> {
+        let frame = match frame {
+            "world" => Frame::World,
+            "robot" => Frame::Robot,
+            other => {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "frame must be \"world\" or \"robot\", got {other:?}"
+                )))
+            }
+        };
         let set = match state_set {
             "kinematic" => StateSet::Kinematic,
             "visual" => StateSet::Visual,
@@ -60,7 +72,7 @@ mod _native {
                 )))
             }
         };
-        Ok(crate::layout::blocks(set, pixels))
+        Ok(crate::layout::blocks(set, frame, pixels))
     }
 
     /// The actuators in action order (`w1`..`w6`, `J1`..`J6`).

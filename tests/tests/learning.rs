@@ -36,6 +36,21 @@ branch = [32, 16]
     .unwrap()
 }
 
+/// Trains `config` to its end in `dir/run`, exporting into `dir/models`.
+fn train_to_end(config: &TrainConfig, dir: &std::path::Path) -> pirate_learn::run::RunOutcome {
+    let models = dir.join("models");
+    train(
+        config,
+        &dir.join("run"),
+        Some(&models),
+        "test",
+        "inline",
+        |_, _| {},
+        || false,
+    )
+    .unwrap()
+}
+
 #[test]
 fn a_run_trains_resumes_and_exports_a_model_that_drives() {
     let tmp = temp_dir("learning");
@@ -169,16 +184,7 @@ branch = [16]
     )
     .unwrap();
     let models = dir.join("models");
-    let out = train(
-        &config,
-        &dir.join("run"),
-        Some(&models),
-        "test",
-        "inline",
-        |_, _| {},
-        || false,
-    )
-    .unwrap();
+    let out = train_to_end(&config, dir);
     let card = out.card.unwrap();
     assert!(card.ends_with("tiny-simul.json"));
     let text = std::fs::read_to_string(&card).unwrap();
@@ -281,4 +287,58 @@ max_steps = 3000"#,
     // Three skills, so a knowing clone beats ln 3.
     assert!(rounds[1]["nll"].as_f64().unwrap() < 1.0, "{rounds:?}");
     assert!(card.contains("\"role\": \"master\""), "{card}");
+}
+
+/// A visual Enter Turn run in the robot frame, on stretches from the scripted host's
+/// hand-overs, starting at the holding posture: it exports a card that names its frame, the
+/// model drives in an env of that layout, and an env of the other layout is refused by name.
+#[test]
+fn a_robot_frame_skill_trains_on_stretches_and_runs_only_in_its_own_layout() {
+    let tmp = temp_dir("robot-frame");
+    let dir = tmp.path();
+    let config = TrainConfig::from_toml(
+        r#"
+name = "tiny-robot-enter-turn"
+regime = "skill"
+skill = "enter-turn"
+total_steps = 60
+num_envs = 2
+[env]
+scenarios = ["skill-stretches"]
+state_set = "visual"
+frame = "robot"
+depth = { width = 16, height = 16 }
+within = "scripted"
+[env.stretch]
+max_steps = 20
+[ppo]
+train_batch = 60
+minibatch = 30
+epochs = 1
+[net]
+trunk = 16
+branch = [16]
+conv_dense = 8
+start_holding = true
+"#,
+    )
+    .unwrap();
+    let out = train_to_end(&config, dir);
+    let card_path = out.card.unwrap();
+    let card = onnx::card::ModelCard::load(&card_path).unwrap();
+    assert_eq!(card.frame, pirate_sim::env::Frame::Robot);
+    assert_eq!(card.obs_len, 89 + 256);
+    let mut policy = onnx::load_policy(&card_path).unwrap();
+    let sc = scenario::find("bend-1d").unwrap();
+    let own = env_config(&config);
+    let result = run_episode(&sc, &own, policy.as_mut(), 3).unwrap();
+    assert!(result.distance_m.is_finite());
+    let world = pirate_sim::env::EnvConfig {
+        frame: pirate_sim::env::Frame::World,
+        ..own
+    };
+    let refused = run_episode(&sc, &world, policy.as_mut(), 3).unwrap();
+    assert_eq!(refused.reason, pirate_sim::env::EndReason::PolicyError);
+    let detail = refused.detail.unwrap_or_default();
+    assert!(detail.contains("345"), "{detail}");
 }

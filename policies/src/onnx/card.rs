@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use pirate_sim::env::layout::{observation_len, StateSet, KINEMATIC_LEN};
+use pirate_sim::env::layout::{kinematic_len, observation_len, Frame, StateSet};
 use pirate_sim::sensors::depth::MAX_IMAGE_SIDE;
 use pirate_sim::sensors::DepthCameraConfig;
 use serde::{Deserialize, Serialize};
@@ -111,6 +111,10 @@ pub struct ModelCard {
     pub skill: Option<Skill>,
     /// The observation the model reads.
     pub state_set: StateSet,
+    /// The frame of its kinematic poses (`world`, the first layout and the default for cards
+    /// without the field, or `robot`); a model runs only against the layout it was trained on.
+    #[serde(default)]
+    pub frame: Frame,
     /// Observation length: 90 for kinematic, 90 + width·height for visual.
     pub obs_len: usize,
     /// Depth image size for visual models; absent means the env default (32×32).
@@ -168,6 +172,7 @@ impl ModelCard {
     pub fn expected_obs_len(&self) -> usize {
         observation_len(
             self.state_set,
+            self.frame,
             self.depth_size().map_or(0, DepthSize::pixels),
         )
     }
@@ -209,6 +214,7 @@ impl ModelCard {
         if self.obs_len != want {
             return Err(CardError::ObsLen {
                 obs_len: self.obs_len,
+                frame: self.frame,
                 depth: self.depth_size(),
                 want,
             });
@@ -275,10 +281,12 @@ pub enum CardError {
         value: usize,
     },
     /// `obs_len` does not match the state set and depth size.
-    #[error("`obs_len` is {obs_len} but {}", obs_len_reason(*depth, *want))]
+    #[error("`obs_len` is {obs_len} but {}", obs_len_reason(*frame, *depth, *want))]
     ObsLen {
         /// The card's `obs_len`.
         obs_len: usize,
+        /// The card's frame.
+        frame: Frame,
         /// The depth image size of a visual card.
         depth: Option<DepthSize>,
         /// The length the state set gives.
@@ -314,11 +322,12 @@ pub enum CardError {
 }
 
 /// Why the observation has `want` values: the state set, and the depth image of a visual one.
-fn obs_len_reason(depth: Option<DepthSize>, want: usize) -> String {
+fn obs_len_reason(frame: Frame, depth: Option<DepthSize>, want: usize) -> String {
+    let (kin, frame) = (kinematic_len(frame), frame.name());
     match depth {
-        None => format!("the kinematic state set has {KINEMATIC_LEN} values"),
+        None => format!("the kinematic state set in the {frame} frame has {kin} values"),
         Some(d) => format!(
-            "the visual state set with a {}×{} depth image has {KINEMATIC_LEN} + {} = {want} values",
+            "the visual state set in the {frame} frame with a {}×{} depth image has {kin} + {} = {want} values",
             d.width,
             d.height,
             d.pixels()
@@ -360,7 +369,21 @@ mod tests {
             m.contains("k.json") && m.contains("`obs_len` is 1114"),
             "{m}"
         );
-        assert!(m.contains("kinematic state set has 90"), "{m}");
+        assert!(
+            m.contains("kinematic state set in the world frame has 90"),
+            "{m}"
+        );
+        card["frame"] = "robot".into();
+        card["obs_len"] = 90.into();
+        let m = message(ModelCard::load(write(&dir, "k", &card)));
+        assert!(m.contains("robot frame has 89"), "{m}");
+        card["obs_len"] = 89.into();
+        assert_eq!(
+            ModelCard::load(write(&dir, "k", &card)).unwrap().frame,
+            Frame::Robot
+        );
+        card["frame"] = "world".into();
+        card["obs_len"] = 1114.into();
 
         card["state_set"] = "visual".into();
         assert!(ModelCard::load(write(&dir, "k", &card)).is_ok());

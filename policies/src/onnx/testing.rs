@@ -11,7 +11,7 @@ pub use super::graph::{batch_of, floats, model, node, value, Dim};
 
 use super::card::{ModelCard, Role, Training};
 use crate::skill::Skill;
-use pirate_sim::env::layout::StateSet;
+use pirate_sim::env::layout::{Frame, StateSet};
 
 /// A fresh directory under the system temp dir, removed on drop.
 pub struct TempDir(PathBuf);
@@ -47,6 +47,7 @@ pub fn kinematic_card(name: &str, role: Role, skill: Option<Skill>) -> ModelCard
         role,
         skill,
         state_set: StateSet::Kinematic,
+        frame: Frame::World,
         obs_len: 90,
         depth: None,
         training: Training {

@@ -1,6 +1,6 @@
 //! Environment settings: state set, control period, reward weights, noise, camera, physics.
 
-use super::layout::StateSet;
+use super::layout::{Frame, StateSet};
 use crate::robot::params::RobotParamsError;
 use crate::robot::RobotParams;
 use crate::sensors::{DepthCameraConfig, DepthCameraError, NoiseConfig, NoiseError};
@@ -36,6 +36,8 @@ impl Default for RewardWeights {
 pub struct EnvConfig {
     /// Kinematic or visual observations.
     pub state_set: StateSet,
+    /// The frame of the kinematic poses: world coordinates or the robot's own.
+    pub frame: Frame,
     /// Control period (s): one `step` advances this much simulated time.
     pub control_dt: Real,
     /// Step limit; `None` takes the scenario's `episode.max_steps`.
@@ -56,6 +58,7 @@ impl Default for EnvConfig {
     fn default() -> Self {
         Self {
             state_set: StateSet::Kinematic,
+            frame: Frame::World,
             control_dt: 0.05,
             max_steps: None,
             reward: RewardWeights::default(),

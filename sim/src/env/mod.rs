@@ -10,12 +10,13 @@ pub mod config;
 pub mod end;
 pub mod environment;
 pub mod layout;
+mod poses;
 
 pub use actuation::{Action, Actuation};
 pub use config::{EnvConfig, EnvError, RewardWeights};
 pub use end::EndReason;
 pub use environment::{ActionSpace, Environment, ResetNeeded};
-pub use layout::{StateSet, KINEMATIC_LEN};
+pub use layout::{Frame, StateSet, KINEMATIC_LEN};
 
 use crate::robot::layout::{NUM_ACTUATORS, NUM_WHEELS};
 use crate::robot::ControlMode;
@@ -115,7 +116,7 @@ impl Env {
 
     /// Length of the observation vector.
     pub fn observation_len(&self) -> usize {
-        layout::observation_len(self.config.state_set, self.depth.len())
+        layout::observation_len(self.config.state_set, self.config.frame, self.depth.len())
     }
 
     /// The configuration.
@@ -277,41 +278,21 @@ impl Env {
         let n = self.config.noise;
         let mut obs = Vec::with_capacity(self.observation_len());
         let w = self.world.as_ref().expect("world exists after reset");
-        let block = |obs: &mut Vec<Real>, values: &mut [Real], std: Real, rng: &mut ChaCha8Rng| {
-            noise::add(values, std, rng);
-            obs.extend_from_slice(values);
-        };
         let rng = &mut self.rng;
-        block(
+        poses::noisy(
             &mut obs,
             &mut readings::joint_positions(w),
             n.joint_position,
             rng,
         );
-        block(
+        poses::noisy(
             &mut obs,
             &mut readings::joint_speeds(w),
             n.joint_velocity,
             rng,
         );
-        let mut quats = Vec::with_capacity(24);
-        let mut positions = Vec::with_capacity(18);
-        for h in w.robot.handles.modules {
-            let p = w.pose(h);
-            quats.extend_from_slice(&p.rotation.to_array());
-            positions.extend_from_slice(&p.translation.to_array());
-        }
-        block(&mut obs, &mut quats, n.orientation, rng);
-        block(&mut obs, &mut positions, n.position, rng);
-        let mut wheels: Vec<Real> = w
-            .robot
-            .handles
-            .wheels
-            .iter()
-            .flat_map(|h| w.pose(*h).translation.to_array())
-            .collect();
-        block(&mut obs, &mut wheels, n.position, rng);
-        block(
+        poses::append(self.config.frame, w, &mut obs, &n, rng);
+        poses::noisy(
             &mut obs,
             &mut readings::wheel_speeds(w),
             n.wheel_velocity,

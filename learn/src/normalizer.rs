@@ -16,8 +16,10 @@ pub struct Normalizer {
     pub clip: f32,
 }
 
-/// Added to the variance before the square root.
-pub const EPSILON: f64 = 1e-8;
+/// The smallest standard deviation an input is divided by: a component that barely varies
+/// in training (a masked action's previous value, a depth pixel that always sees the far
+/// wall) would otherwise be scaled by up to 10⁴ and read at the clip the first time it moves.
+pub const STD_FLOOR: f64 = 0.05;
 
 impl Normalizer {
     /// Statistics for observations of length `n`: mean 0, variance 1.
@@ -48,11 +50,11 @@ impl Normalizer {
         self.count += n;
     }
 
-    /// `1 / sqrt(var + ε)` per component, as f32.
+    /// `1 / max(sqrt(var), STD_FLOOR)` per component, as f32.
     pub fn inv_std(&self) -> Vec<f32> {
         self.var
             .iter()
-            .map(|v| (1.0 / (v + EPSILON).sqrt()) as f32)
+            .map(|v| (1.0 / v.max(0.0).sqrt().max(STD_FLOOR)) as f32)
             .collect()
     }
 
@@ -89,5 +91,12 @@ mod tests {
         n.apply(&[49.5, 1000.0], &mut out);
         assert!(out[0].abs() < 1e-3);
         assert_eq!(out[1], 10.0, "clipped");
+        out.clear();
+        n.apply(&[49.5, 5.1], &mut out);
+        assert!(
+            (out[1] - 2.0).abs() < 1e-3,
+            "a constant input is scaled by 1 / STD_FLOOR, not 10⁴: {}",
+            out[1]
+        );
     }
 }

@@ -43,6 +43,7 @@ pub struct HostedSkillEnv {
     over: bool,
     stretch: Option<StretchConfig>,
     running: Option<Stretch>,
+    gamma: f32,
 }
 
 impl HostedSkillEnv {
@@ -63,12 +64,15 @@ impl HostedSkillEnv {
             over: false,
             stretch: None,
             running: None,
+            gamma: 1.0,
         })
     }
 
-    /// The same env with episodes that are single stretches of the skill, judged by `stretch`.
-    pub fn with_stretches(mut self, stretch: StretchConfig) -> Self {
+    /// The same env with episodes that are single stretches of the skill, judged by
+    /// `stretch`; `gamma` is the learner's discount, which the shaping rewards use.
+    pub fn with_stretches(mut self, stretch: StretchConfig, gamma: f32) -> Self {
         self.stretch = Some(stretch);
+        self.gamma = gamma;
         self
     }
 
@@ -163,7 +167,10 @@ impl HostedSkillEnv {
         let (Some(running), Some(s)) = (self.running.as_mut(), sensed) else {
             return step;
         };
-        let Some(verdict) = running.judge(&s, step.info.succeeded(), c) else {
+        let verdict = running.judge(&s, step.info.succeeded(), c);
+        let over = verdict.is_some_and(Verdict::is_terminal) || step.terminated;
+        step.reward += running.shaping(&s, over, self.gamma, c);
+        let Some(verdict) = verdict else {
             return step;
         };
         if step.terminated && !step.info.succeeded() {
@@ -205,11 +212,10 @@ impl Environment for HostedSkillEnv {
         for k in 0..RESET_TRIES {
             let s = seed.wrapping_add(k.wrapping_mul(0x1_0000_0000));
             if self.start(s, skip) {
-                self.running = self
-                    .stretch
-                    .as_ref()
-                    .and_then(|_| self.sensed())
-                    .map(|sensed| Stretch::begin(self.skill, &sensed));
+                self.running = match (&self.stretch, self.sensed()) {
+                    (Some(c), Some(sensed)) => Some(Stretch::begin(self.skill, &sensed, c)),
+                    _ => None,
+                };
                 return (self.obs.clone(), self.pipes.env().info());
             }
         }
@@ -312,7 +318,7 @@ mod tests {
         let mut env =
             HostedSkillEnv::new(&[scenario.to_string()], &EnvConfig::default(), host, skill)
                 .unwrap()
-                .with_stretches(StretchConfig::default());
+                .with_stretches(StretchConfig::default(), 0.99);
         (0..episodes)
             .map(|k| {
                 env.reset(1000 + k);

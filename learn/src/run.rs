@@ -90,7 +90,9 @@ pub fn build_envs(config: &TrainConfig) -> Fallible<Vec<Box<dyn TrainEnv>>> {
                             host_agent(host, config.env.within_skills_from.as_deref(), skill)?;
                         let hosted = HostedSkillEnv::new(scenarios, &env, host, skill)?;
                         return Ok(match &config.env.stretch {
-                            Some(stretch) => Box::new(hosted.with_stretches(stretch.clone())),
+                            Some(stretch) => {
+                                Box::new(hosted.with_stretches(stretch.clone(), config.ppo.gamma))
+                            }
                             None => Box::new(hosted),
                         });
                     }

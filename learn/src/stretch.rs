@@ -2,7 +2,9 @@
 //! hands control to the skill inside a whole task, ends with success and a bonus where the
 //! skill's hand-off condition ([`handoff::goal_reached`]) holds for the bend it started on,
 //! and ends with failure when the robot has clearly lost it: slid back, no V gripping for
-//! too long, or no progress for too long.
+//! too long, or no progress for too long. Optional shaping rewards the front V's roll towards
+//! the bend's plane and the Vs' clamping as potential differences γΦ(s′) − Φ(s), which do not
+//! change which policy is optimal.
 
 use serde::{Deserialize, Serialize};
 
@@ -31,6 +33,12 @@ pub struct StretchConfig {
     pub stall_steps: u32,
     /// The gain that counts as progress for `stall_steps` (m).
     pub stall_m: f32,
+    /// Weight of the roll potential: `1 − |roll error| / π` of the front V's bending plane
+    /// against the plane the bend ahead needs (Enter Turn's J3 rotation gets a gradient).
+    pub roll_weight: f32,
+    /// Weight of the clamp potential: the number of Vs with all three wheels on the wall
+    /// (a re-clamp gets a gradient).
+    pub clamp_weight: f32,
 }
 
 impl Default for StretchConfig {
@@ -44,6 +52,8 @@ impl Default for StretchConfig {
             unclamped_steps: 60,
             stall_steps: 200,
             stall_m: 0.01,
+            roll_weight: 0.0,
+            clamp_weight: 0.0,
         }
     }
 }
@@ -57,6 +67,10 @@ impl StretchConfig {
                 "`env.stretch.skip` must be in [0, 1)",
             ),
             (self.bonus.is_finite(), "`env.stretch.bonus` must be finite"),
+            (
+                self.roll_weight.is_finite() && self.clamp_weight.is_finite(),
+                "`env.stretch.roll_weight` and `clamp_weight` must be finite",
+            ),
             (
                 self.failure_penalty.is_finite(),
                 "`env.stretch.failure_penalty` must be finite",
@@ -121,11 +135,21 @@ pub struct Stretch {
     unclamped: u32,
     since_gain: u32,
     gain_from: f32,
+    potential: f32,
+}
+
+/// The shaping potential Φ of state `s` under `c`.
+pub fn potential(s: &Sensed, c: &StretchConfig) -> f32 {
+    let roll = s
+        .front_roll_error
+        .map_or(0.0, |e| 1.0 - e.abs() / std::f32::consts::PI);
+    let clamped = s.clamped.iter().filter(|v| **v).count() as f32;
+    c.roll_weight * roll + c.clamp_weight * clamped
 }
 
 impl Stretch {
     /// A stretch of `skill` starting at state `s`, working on the rules' focus there.
-    pub fn begin(skill: Skill, s: &Sensed) -> Self {
+    pub fn begin(skill: Skill, s: &Sensed, c: &StretchConfig) -> Self {
         Self {
             skill,
             bend: handoff::focus(s),
@@ -134,7 +158,17 @@ impl Stretch {
             unclamped: 0,
             since_gain: 0,
             gain_from: s.nose_s,
+            potential: potential(s, c),
         }
+    }
+
+    /// The shaping reward of the step into `s`: γΦ(s′) − Φ(s), with Φ = 0 once the stretch
+    /// has ended (`over`), so shaping sums to a constant over any finished stretch.
+    pub fn shaping(&mut self, s: &Sensed, over: bool, gamma: f32, c: &StretchConfig) -> f32 {
+        let next = if over { 0.0 } else { potential(s, c) };
+        let r = gamma * next - self.potential;
+        self.potential = next;
+        r
     }
 
     /// The bend the stretch works on (none: Clamp Drive to the end of the network).
@@ -191,11 +225,11 @@ mod tests {
     #[test]
     fn a_stretch_ends_at_its_goal() {
         let c = StretchConfig::default();
-        let mut st = Stretch::begin(Skill::ClampDrive, &at(0.5));
+        let mut st = Stretch::begin(Skill::ClampDrive, &at(0.5), &c);
         assert_eq!(st.bend().map(|b| b.index), Some(0));
         assert_eq!(st.judge(&at(0.7), false, &c), None);
         assert_eq!(st.judge(&at(0.96), false, &c), Some(Verdict::Reached));
-        let mut exit = Stretch::begin(Skill::ExitTurn, &at(1.6));
+        let mut exit = Stretch::begin(Skill::ExitTurn, &at(1.6), &c);
         assert_eq!(exit.judge(&at(1.7), false, &c), None);
         assert_eq!(exit.judge(&at(1.95), false, &c), Some(Verdict::Reached));
     }
@@ -203,12 +237,12 @@ mod tests {
     #[test]
     fn a_stretch_fails_when_the_robot_loses_it() {
         let c = StretchConfig::default();
-        let mut slide = Stretch::begin(Skill::ClampDrive, &at(0.5));
+        let mut slide = Stretch::begin(Skill::ClampDrive, &at(0.5), &c);
         assert_eq!(slide.judge(&at(0.6), false, &c), None);
         assert_eq!(slide.judge(&at(0.5), false, &c), None, "within the slack");
         assert_eq!(slide.judge(&at(0.44), false, &c), Some(Verdict::SlidBack));
 
-        let mut loose = Stretch::begin(Skill::ClampDrive, &at(0.5));
+        let mut loose = Stretch::begin(Skill::ClampDrive, &at(0.5), &c);
         let mut open = at(0.5);
         open.clamped = [false; 2];
         let ends: Vec<_> = (0..c.unclamped_steps)
@@ -217,7 +251,7 @@ mod tests {
         assert!(ends[..ends.len() - 1].iter().all(Option::is_none));
         assert_eq!(ends.last(), Some(&Some(Verdict::Unclamped)));
 
-        let mut stuck = Stretch::begin(Skill::ClampDrive, &at(0.5));
+        let mut stuck = Stretch::begin(Skill::ClampDrive, &at(0.5), &c);
         let mut last = None;
         for k in 0..c.stall_steps {
             // Creeping by less than `stall_m` over the whole window is no progress.
@@ -237,16 +271,41 @@ mod tests {
             max_steps: 3,
             ..StretchConfig::default()
         };
-        let mut st = Stretch::begin(Skill::ClampDrive, &at(0.1));
+        let mut st = Stretch::begin(Skill::ClampDrive, &at(0.1), &c);
         let v: Vec<_> = [0.2, 0.3, 0.4]
             .iter()
             .map(|n| st.judge(&at(*n), false, &c))
             .collect();
         assert_eq!(v, vec![None, None, Some(Verdict::TooLong)]);
         assert!(!Verdict::TooLong.is_terminal());
-        let mut last = Stretch::begin(Skill::ClampDrive, &at(2.0));
+        let mut last = Stretch::begin(Skill::ClampDrive, &at(2.0), &c);
         assert!(last.bend().is_none(), "no bend is left ahead of the tail");
         assert_eq!(last.judge(&at(2.1), true, &c), Some(Verdict::Reached));
         assert!(StretchConfig { skip: 1.0, ..c }.check().is_err());
+    }
+
+    #[test]
+    fn shaping_is_a_potential_difference() {
+        let c = StretchConfig {
+            roll_weight: 1.0,
+            clamp_weight: 0.5,
+            ..StretchConfig::default()
+        };
+        let (gamma, start) = (0.99, at(0.5));
+        let mut st = Stretch::begin(Skill::EnterTurn, &start, &c);
+        let mut rolled = at(0.6);
+        rolled.front_roll_error = Some(std::f32::consts::FRAC_PI_2);
+        let mut open = at(0.7);
+        open.clamped = [true, false];
+        let path = [(rolled, false), (open, false), (at(0.8), true)];
+        let mut total = 0.0;
+        let mut discount = 1.0;
+        for (s, over) in &path {
+            total += discount * st.shaping(s, *over, gamma, &c);
+            discount *= gamma;
+        }
+        // Discounted shaping over a finished stretch is −Φ(start), whatever the path.
+        assert!((total + potential(&start, &c)).abs() < 1e-5, "{total}");
+        assert!((potential(&start, &c) - 2.0).abs() < 1e-6);
     }
 }

@@ -230,7 +230,19 @@ fn model_entry(d: Discovered, dir: PathBuf) -> Entry {
 fn model_skills(card: &ModelCard, card_path: &Path, dir: &Path) -> Result<SkillSet, OnnxError> {
     match card.role {
         Role::Master => skill_set(|s| match card.skill_source(s) {
-            Some(SkillSource::Card(name)) => onnx::load_policy(dir.join(format!("{name}.json"))),
+            Some(SkillSource::Card(name)) => {
+                let path = dir.join(format!("{name}.json"));
+                let skill_frame = ModelCard::load(&path)?.frame;
+                if skill_frame != card.frame {
+                    return Err(OnnxError::SkillFrame {
+                        master: card_path.to_path_buf(),
+                        skill: path,
+                        frame: card.frame,
+                        skill_frame,
+                    });
+                }
+                onnx::load_policy(path)
+            }
             _ => Ok(crate::scripted::skill(s)),
         }),
         _ => skill_set(|s| {
@@ -372,6 +384,23 @@ mod tests {
     use pirate_sim::env::{Env, EnvConfig};
     use pirate_sim::scenario;
 
+    /// A kinematic master card with scripted Clamp Drive and Enter Turn and the skill card
+    /// `exit` as its Exit Turn.
+    fn master_card(name: &str, exit: &str) -> ModelCard {
+        let mut master = kinematic_card(name, Role::Master, None);
+        master.skills = Some(
+            [
+                ("clamp-drive", "scripted"),
+                ("enter-turn", "scripted"),
+                ("exit-turn", exit),
+            ]
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect(),
+        );
+        master
+    }
+
     #[test]
     fn model_cards_in_the_models_directory_become_agents() {
         let dir = TempDir::new("registry");
@@ -386,17 +415,7 @@ mod tests {
             &kinematic_card("tiny-exit", Role::Skill, Some(Skill::ExitTurn)),
             &policy_model(90, &lin, &lin),
         );
-        let mut master = kinematic_card("tiny-master", Role::Master, None);
-        master.skills = Some(
-            [
-                ("clamp-drive", "scripted"),
-                ("enter-turn", "scripted"),
-                ("exit-turn", "tiny-exit"),
-            ]
-            .into_iter()
-            .map(|(k, v)| (k.to_string(), v.to_string()))
-            .collect(),
-        );
+        let master = master_card("tiny-master", "tiny-exit");
         write_pair(
             dir.path(),
             &master,
@@ -458,6 +477,33 @@ mod tests {
             .map(|e| e.to_string())
             .unwrap_or_default();
         assert!(err.contains("unknown agent"), "{err}");
+    }
+
+    #[test]
+    fn a_master_and_its_skill_cards_must_share_a_frame() {
+        let dir = TempDir::new("registry-frames");
+        let lin = Linear::new(89, 12, 3);
+        let mut skill = kinematic_card("robot-exit", Role::Skill, Some(Skill::ExitTurn));
+        (skill.frame, skill.obs_len) = (Frame::Robot, 89);
+        write_pair(dir.path(), &skill, &policy_model(89, &lin, &lin));
+        let master = master_card("world-master", "robot-exit");
+        write_pair(
+            dir.path(),
+            &master,
+            &master_model(90, &Linear::new(90, 3, 4)),
+        );
+        let registry = Registry::open(dir.path()).unwrap();
+        let info = registry.list();
+        let robot = info.iter().find(|a| a.name == "robot-exit").unwrap();
+        assert_eq!(robot.frame, Frame::Robot);
+        assert_eq!(robot.env_config(EnvConfig::default()).frame, Frame::Robot);
+        assert!(registry.agent("robot-exit").is_ok());
+        let err = registry.agent("world-master").err().map(|e| e.to_string());
+        let err = err.unwrap_or_default();
+        assert!(
+            err.contains("robot-exit.json") && err.contains("robot frame, the master the world"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use super::card::CardError;
 use super::contract::ContractError;
+use pirate_sim::env::Frame;
 
 /// A card or model refused at load time; every message names the file and the problem.
 #[derive(Debug, thiserror::Error)]
@@ -69,6 +70,24 @@ pub enum OnnxError {
         path: PathBuf,
         /// Which input or output is wrong and what the contract wants.
         problem: ContractError,
+    },
+    /// A master's skill card reads its poses in another frame than the master's card.
+    #[error(
+        "card {}: its skill card {} reads the {} frame, the master the {} frame; both must share one layout",
+        master.display(),
+        skill.display(),
+        skill_frame.name(),
+        frame.name()
+    )]
+    SkillFrame {
+        /// The master's card.
+        master: PathBuf,
+        /// The skill's card.
+        skill: PathBuf,
+        /// The master's frame.
+        frame: Frame,
+        /// The skill's frame.
+        skill_frame: Frame,
     },
     /// tract could not build, analyse or optimise the graph.
     #[error("model {}: tract cannot {stage}: {failure}", path.display())]

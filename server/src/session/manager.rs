@@ -257,17 +257,17 @@ impl SessionManager {
             }
         }
         // Sessions are visual (viewers get the depth image); an agent's model may ask for
-        // another image size, and a kinematic model reads the kinematic prefix.
-        let camera = self
+        // another image size or the robot frame, and a kinematic model reads the kinematic
+        // prefix.
+        let agent = self
             .config
             .registry
             .info(&req.controller)
-            .map(|info| info.env_config(EnvConfig::default()).camera)
+            .map(|info| info.env_config(EnvConfig::default()))
             .unwrap_or_default();
         let config = EnvConfig {
             state_set: StateSet::Visual,
-            camera,
-            ..EnvConfig::default()
+            ..agent
         };
         let mut env =
             Env::new(sc, config).map_err(|e| invalid(ErrorCode::Internal)(e.to_string()))?;

@@ -452,4 +452,28 @@ state_set = "kinematic"
             .to_string()
             .contains("`env.stretch` needs `env.within`"));
     }
+
+    /// Every config file under `dir`, its subdirectories included.
+    fn config_files(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+        let mut files = Vec::new();
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                files.extend(config_files(&path));
+            } else if path.extension().is_some_and(|e| e == "toml") {
+                files.push(path);
+            }
+        }
+        files
+    }
+
+    #[test]
+    fn every_committed_config_parses() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../policies/configs");
+        let files = config_files(&dir);
+        assert!(files.len() > 10, "{files:?}");
+        for f in files {
+            TrainConfig::load(&f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        }
+    }
 }

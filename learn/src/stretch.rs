@@ -180,8 +180,11 @@ impl Stretch {
     /// says whether the stretch is over.
     pub fn judge(&mut self, s: &Sensed, at_end: bool, c: &StretchConfig) -> Option<Verdict> {
         self.steps += 1;
+        // A robot that slides through the goal with both Vs open (falling down a vertical
+        // section) has not done the skill's part: the next skill takes over a clamped robot.
+        let holding = s.clamped.iter().any(|c| *c);
         let reached = match &self.bend {
-            Some(b) => handoff::goal_reached(self.skill, s, b),
+            Some(b) => holding && handoff::goal_reached(self.skill, s, b),
             None => false,
         };
         if reached || at_end {
@@ -231,6 +234,13 @@ mod tests {
         assert_eq!(st.judge(&at(0.96), false, &c), Some(Verdict::Reached));
         let mut exit = Stretch::begin(Skill::ExitTurn, &at(1.6), &c);
         assert_eq!(exit.judge(&at(1.7), false, &c), None);
+        let mut falling = at(1.95);
+        falling.clamped = [false; 2];
+        assert_eq!(
+            exit.judge(&falling, false, &c),
+            None,
+            "open Vs reach no goal"
+        );
         assert_eq!(exit.judge(&at(1.95), false, &c), Some(Verdict::Reached));
     }
 

@@ -1,6 +1,6 @@
 //! A skill episode built around the skill's own goal (a *stretch*): it starts where the host
 //! hands control to the skill inside a whole task, ends with success and a bonus where the
-//! skill's hand-off condition ([`handoff::goal_reached`]) holds for the bend it started on,
+//! skill's hand-off condition ([`handoff::handed_over`]) holds for the bend it started on,
 //! and ends with failure when the robot has clearly lost it: slid back, no V gripping for
 //! too long, or no progress for too long. Optional shaping rewards the front V's roll towards
 //! the bend's plane and the Vs' clamping as potential differences γΦ(s′) − Φ(s), which do not
@@ -180,11 +180,8 @@ impl Stretch {
     /// says whether the stretch is over.
     pub fn judge(&mut self, s: &Sensed, at_end: bool, c: &StretchConfig) -> Option<Verdict> {
         self.steps += 1;
-        // A robot that slides through the goal with both Vs open (falling down a vertical
-        // section) has not done the skill's part: the next skill takes over a clamped robot.
-        let holding = s.clamped.iter().any(|c| *c);
         let reached = match &self.bend {
-            Some(b) => holding && handoff::goal_reached(self.skill, s, b),
+            Some(b) => handoff::handed_over(self.skill, s, b),
             None => false,
         };
         if reached || at_end {

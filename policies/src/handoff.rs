@@ -186,6 +186,14 @@ pub fn goal_reached(skill: Skill, s: &Sensed, bend: &Bend) -> bool {
     }
 }
 
+/// Whether `skill` has handed over: its goal reached ([`goal_reached`]) with at least one V
+/// clamped. A robot sliding through the goal with both Vs open (falling down a vertical
+/// section) has not done the skill's part, since the next skill takes over a clamped robot.
+/// The learned skills' episode ends and the executor's early stop of a learned skill use this.
+pub fn handed_over(skill: Skill, s: &Sensed, bend: &Bend) -> bool {
+    s.clamped.iter().any(|c| *c) && goal_reached(skill, s, bend)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -9,6 +9,7 @@
 pub mod baselines;
 pub mod eval;
 pub mod executor;
+pub mod goal_stop;
 pub mod handoff;
 pub mod onnx;
 pub mod outcome;

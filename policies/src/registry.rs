@@ -12,6 +12,7 @@
 
 use crate::baselines::{NaiveDrive, RandomPolicy};
 use crate::executor::{Hierarchical, SkillSet};
+use crate::goal_stop::GoalStop;
 use crate::onnx::card::DepthSize;
 use crate::onnx::{self, Discovered, ModelCard, OnnxError, Role, SkillSource};
 use crate::policy::{Policy, PolicyError};
@@ -241,18 +242,23 @@ fn model_skills(card: &ModelCard, card_path: &Path, dir: &Path) -> Result<SkillS
                         skill_frame,
                     });
                 }
-                onnx::load_policy(path)
+                onnx::load_policy(path).map(|p| stopping_at_goal(s, p))
             }
             _ => Ok(crate::scripted::skill(s)),
         }),
         _ => skill_set(|s| {
             if Some(s) == card.skill {
-                onnx::load_policy(card_path)
+                onnx::load_policy(card_path).map(|p| stopping_at_goal(s, p))
             } else {
                 Ok(crate::scripted::skill(s))
             }
         }),
     }
+}
+
+/// A learned `skill` that hands back control where its hand-off goal is reached.
+fn stopping_at_goal(skill: Skill, policy: Box<dyn Policy>) -> Box<dyn Policy> {
+    Box::new(GoalStop::new(skill, policy))
 }
 
 /// Builds the agent a card describes, loading every model it needs.

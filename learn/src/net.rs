@@ -108,6 +108,62 @@ pub struct Encoder {
     pub dense: Linear,
 }
 
+/// Rows that gather the patches of a valid [`KERNEL`]×[`KERNEL`], stride-[`STRIDE`]
+/// convolution from a `c`-channel `(w, h)` map stored as rows `ch·w·h + y·w + x` (one column
+/// per sample): for each input of a convolution weight's `[in, ky, kx]` axes, the rows of all
+/// output positions (row-major).
+fn patch_rows(w: usize, h: usize, c: usize) -> Vec<u32> {
+    let (ow, oh) = (conv_out(w), conv_out(h));
+    let mut rows = Vec::with_capacity(c * KERNEL * KERNEL * ow * oh);
+    for ch in 0..c {
+        for ky in 0..KERNEL {
+            for kx in 0..KERNEL {
+                for oy in 0..oh {
+                    for ox in 0..ow {
+                        let (y, x) = (oy * STRIDE + ky, ox * STRIDE + kx);
+                        rows.push((ch * w * h + y * w + x) as u32);
+                    }
+                }
+            }
+        }
+    }
+    rows
+}
+
+/// A convolution of [`Encoder`] (ReLU) as a row gather and one matrix product (im2col) on
+/// maps stored batch-last: `x` is `[c·w·h, B]` (rows as in [`patch_rows`]), the result
+/// `[o·positions, B]` in the same layout. Candle's conv2d gives the same values, but its
+/// backward pass runs a slow transposed convolution, also for the image, which needs no
+/// gradient; the gather's backward here adds whole rows.
+fn conv_im2col(conv: &Conv2d, x: &Tensor, (w, h): (usize, usize), c: usize) -> Result<Tensor> {
+    let b = x.dim(1)?;
+    let weight = conv.weight();
+    let o = weight.dim(0)?;
+    let k = c * KERNEL * KERNEL;
+    let positions = conv_out(w) * conv_out(h);
+    let rows = Tensor::from_vec(patch_rows(w, h, c), k * positions, x.device())?;
+    let patches = x.index_select(&rows, 0)?.reshape((k, positions * b))?;
+    let mut y = weight.reshape((o, k))?.matmul(&patches)?;
+    if let Some(bias) = conv.bias() {
+        y = y.broadcast_add(&bias.reshape((o, 1))?)?;
+    }
+    y.relu()?.reshape((o * positions, b))
+}
+
+impl Encoder {
+    /// The flattened features of both convolutions (ReLU) for a batch of depth images `[B,
+    /// w·h]` (row-major, from column `offset` of `x` on), `[B, channels·positions]` in the
+    /// `[channel, y, x]` order of a conv2d output: the dense layer's input.
+    pub fn features(&self, x: &Tensor, offset: usize) -> Result<Tensor> {
+        let (w, h) = self.size;
+        let img = x.narrow(1, offset, w * h)?.t()?.contiguous()?;
+        let c1 = self.conv1.weight().dim(0)?;
+        let f = conv_im2col(&self.conv1, &img, (w, h), 1)?;
+        let f = conv_im2col(&self.conv2, &f, (conv_out(w), conv_out(h)), c1)?;
+        f.t()?.contiguous()
+    }
+}
+
 /// A policy head (Gaussian mean and log std, or categorical logits) and a value head.
 pub struct ActorCritic {
     /// Observation length.
@@ -215,12 +271,8 @@ impl ActorCritic {
         let Some(e) = &self.encoder else {
             return Ok(x.clone());
         };
-        let b = x.dim(0)?;
-        let (w, h) = e.size;
         let kin = x.narrow(1, 0, KINEMATIC_LEN)?;
-        let img = x.narrow(1, KINEMATIC_LEN, w * h)?.reshape((b, 1, h, w))?;
-        let f = e.conv1.forward(&img)?.relu()?;
-        let f = e.conv2.forward(&f)?.relu()?.flatten_from(1)?;
+        let f = e.features(x, KINEMATIC_LEN)?;
         let f = e.dense.forward(&f)?.relu()?;
         Tensor::cat(&[kin, f], 1)
     }
@@ -274,6 +326,52 @@ impl ActorCritic {
                 let ent = (logp_all.exp()? * &logp_all)?.sum(1)?.neg()?;
                 Ok((logp, ent))
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_im2col_encoder_matches_candles_convolutions() {
+        let (w, h) = (20, 16);
+        let net = NetConfig {
+            trunk: 8,
+            branch: vec![8],
+            conv_filters: [3, 4],
+            conv_dense: 6,
+        };
+        let space = ActionSpace::Discrete(2);
+        let ac =
+            ActorCritic::new(KINEMATIC_LEN + w * h, Some((w, h)), space, &net, 0.0, 7).unwrap();
+        let e = ac.encoder.as_ref().unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let normal = Normal::new(0.0f32, 1.0).unwrap();
+        let b = 3;
+        let values: Vec<f32> = (0..b * (KINEMATIC_LEN + w * h))
+            .map(|_| normal.sample(&mut rng))
+            .collect();
+        let x = Tensor::from_vec(values, (b, KINEMATIC_LEN + w * h), &Device::Cpu).unwrap();
+        let img = x
+            .narrow(1, KINEMATIC_LEN, w * h)
+            .unwrap()
+            .reshape((b, 1, h, w))
+            .unwrap();
+        let reference = e.conv1.forward(&img).unwrap().relu().unwrap();
+        let reference = e.conv2.forward(&reference).unwrap().relu().unwrap();
+        let reference: Vec<f32> = reference.flatten_all().unwrap().to_vec1().unwrap();
+        let ours: Vec<f32> = e
+            .features(&x, KINEMATIC_LEN)
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1()
+            .unwrap();
+        assert_eq!(ours.len(), reference.len());
+        for (a, r) in ours.iter().zip(&reference) {
+            assert!((a - r).abs() < 1e-4, "{a} vs {r}");
         }
     }
 }

@@ -210,6 +210,10 @@ pub struct PpoConfig {
     pub obs_clip: f32,
     /// Initial log standard deviation of the Gaussian policy.
     pub init_log_std: f32,
+    /// KL target: an update stops its SGD passes early once a minibatch's approximate KL
+    /// between the collecting and the current policy exceeds 1.5 × this (absent: every
+    /// epoch runs, as in the paper's trainer).
+    pub target_kl: Option<f32>,
 }
 
 impl Default for PpoConfig {
@@ -227,6 +231,7 @@ impl Default for PpoConfig {
             max_grad_norm: 0.5,
             obs_clip: 10.0,
             init_log_std: -0.5,
+            target_kl: None,
         }
     }
 }
@@ -285,7 +290,7 @@ impl TrainConfig {
     /// Checks values that TOML types cannot; names the first bad field.
     pub fn validate(&self) -> Fallible<()> {
         let p = &self.ppo;
-        let checks: [(bool, &str); 12] = [
+        let checks: [(bool, &str); 13] = [
             (!self.name.is_empty(), "`name` is empty"),
             (self.total_steps > 0, "`total_steps` must be positive"),
             (self.num_envs > 0, "`num_envs` must be positive"),
@@ -309,6 +314,10 @@ impl TrainConfig {
                 "`ppo.minibatch` must be in 1..=train_batch",
             ),
             (p.epochs > 0, "`ppo.epochs` must be positive"),
+            (
+                p.target_kl.is_none_or(|k| k > 0.0 && k.is_finite()),
+                "`ppo.target_kl` must be positive",
+            ),
             (
                 self.net.trunk > 0 && self.net.branch.iter().all(|w| *w > 0),
                 "`net` widths must be positive",

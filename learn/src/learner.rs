@@ -181,20 +181,27 @@ impl Learner {
         let x = Self::tensor(obs.clone(), n)?;
         let (head, v) = self.net.forward(&x)?;
         let head_rows: Vec<Vec<f32>> = head.to_vec2()?;
-        let actions = self.sample(rng, &head_rows)?;
-        let a = Self::tensor(actions.concat(), n)?;
-        let (lp, _) = self.net.log_prob_entropy(&head, &a)?;
+        let (actions, logp) = self.sample(rng, &head_rows)?;
         Ok(Acted {
             obs,
             actions,
-            logp: lp.to_vec1()?,
+            logp,
             values: v.to_vec1()?,
         })
     }
 
-    fn sample(&self, rng: &mut ChaCha8Rng, head: &[Vec<f32>]) -> Fallible<Vec<Vec<f32>>> {
+    /// One action per head row and its log-probability, computed from the draw itself (the
+    /// same density as [`ActorCritic::log_prob_entropy`], without a second pass through
+    /// candle): for a Gaussian `a = μ + σz`, `log p = Σ −z²/2 − log σ − ln(2π)/2` over the
+    /// unmasked components; for a categorical, the chosen logit's log-softmax.
+    fn sample(
+        &self,
+        rng: &mut ChaCha8Rng,
+        head: &[Vec<f32>],
+    ) -> Fallible<(Vec<Vec<f32>>, Vec<f32>)> {
+        let half_ln_2pi = 0.5 * (2.0 * std::f32::consts::PI).ln();
         match &self.net.space {
-            ActionSpace::Continuous { .. } => {
+            ActionSpace::Continuous { mask } => {
                 let log_std: Vec<f32> = self
                     .net
                     .log_std
@@ -204,30 +211,41 @@ impl Learner {
                 Ok(head
                     .iter()
                     .map(|mean| {
-                        mean.iter()
+                        let mut logp = 0.0;
+                        let action = mean
+                            .iter()
                             .zip(&log_std)
-                            .map(|(m, ls)| {
+                            .zip(mask)
+                            .map(|((m, ls), on)| {
                                 let z: f32 = StandardNormal.sample(rng);
+                                if *on {
+                                    logp += -0.5 * z * z - ls - half_ln_2pi;
+                                }
                                 m + ls.exp() * z
                             })
-                            .collect()
+                            .collect();
+                        (action, logp)
                     })
-                    .collect())
+                    .unzip())
             }
             ActionSpace::Discrete(_) => Ok(head
                 .iter()
                 .map(|logits| {
                     let max = logits.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
                     let p: Vec<f32> = logits.iter().map(|l| (l - max).exp()).collect();
-                    let u = rng.random::<f32>() * p.iter().sum::<f32>();
+                    let total = p.iter().sum::<f32>();
+                    let u = rng.random::<f32>() * total;
                     let mut acc = 0.0;
-                    let k = p.iter().position(|pk| {
-                        acc += pk;
-                        u < acc
-                    });
-                    vec![k.unwrap_or(p.len() - 1) as f32]
+                    let k = p
+                        .iter()
+                        .position(|pk| {
+                            acc += pk;
+                            u < acc
+                        })
+                        .unwrap_or(p.len() - 1);
+                    (vec![k as f32], logits[k] - max - total.ln())
                 })
-                .collect()),
+                .unzip()),
         }
     }
 
@@ -246,7 +264,12 @@ impl Learner {
         let (ow, aw) = (self.net.obs_len, batch.actions.len() / rows);
         let mut order: Vec<usize> = (0..rows).collect();
         let mut last = [0f32; 5];
+        let kl_limit = p.target_kl.map(|k| 1.5 * k);
+        let mut stopped = false;
         for _ in 0..p.epochs {
+            if stopped {
+                break;
+            }
             order.shuffle(rng);
             let mut sums = [0f32; 5];
             let mut count = 0f32;
@@ -274,6 +297,11 @@ impl Learner {
                         losses: parts,
                     });
                 }
+                if kl_limit.is_some_and(|limit| parts[3] > limit) {
+                    // Too far from the collecting policy: this step is not taken.
+                    stopped = true;
+                    break;
+                }
                 let grads = loss.backward()?;
                 self.opt.step(&grads, p.max_grad_norm)?;
                 for (s, v) in sums.iter_mut().zip(parts) {
@@ -281,7 +309,9 @@ impl Learner {
                 }
                 count += 1.0;
             }
-            last = sums.map(|s| s / count);
+            if count > 0.0 {
+                last = sums.map(|s| s / count);
+            }
         }
         Ok(last)
     }
@@ -321,5 +351,90 @@ impl Learner {
             clipped.mean_all()?.to_scalar::<f32>()?,
         ];
         Ok((loss, parts))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn learner(space: ActionSpace) -> Learner {
+        let net = NetConfig {
+            trunk: 16,
+            branch: vec![16],
+            ..NetConfig::default()
+        };
+        let ppo = PpoConfig {
+            init_log_std: -0.3,
+            ..PpoConfig::default()
+        };
+        Learner::new(4, None, space, &net, &ppo, 9).unwrap()
+    }
+
+    /// The log-probability `act` computes from its draw is the one the loss computes.
+    #[test]
+    fn acting_gives_the_log_probability_of_the_loss() {
+        let spaces = [
+            ActionSpace::Continuous {
+                mask: vec![true, false, true],
+            },
+            ActionSpace::Discrete(3),
+        ];
+        for space in spaces {
+            let l = learner(space);
+            let mut rng = ChaCha8Rng::seed_from_u64(2);
+            let rows: Vec<Vec<f32>> = (0..6)
+                .map(|i| (0..4).map(|j| (i * 4 + j) as f32 * 0.1 - 1.0).collect())
+                .collect();
+            let acted = l.act(&mut rng, &rows).unwrap();
+            let x = Learner::tensor(acted.obs.clone(), rows.len()).unwrap();
+            let a = Learner::tensor(acted.actions.concat(), rows.len()).unwrap();
+            let (head, _) = l.net.forward(&x).unwrap();
+            let (lp, _) = l.net.log_prob_entropy(&head, &a).unwrap();
+            let lp: Vec<f32> = lp.to_vec1().unwrap();
+            for (ours, loss) in acted.logp.iter().zip(&lp) {
+                assert!((ours - loss).abs() < 1e-4, "{ours} vs {loss}");
+            }
+        }
+    }
+
+    /// A KL target stops the SGD passes early; without one every minibatch of every epoch
+    /// takes its Adam step.
+    #[test]
+    fn a_kl_target_stops_the_epochs_early() {
+        let steps = |target_kl: Option<f32>| {
+            let mut l = learner(ActionSpace::Discrete(3));
+            l.ppo = PpoConfig {
+                lr: 0.05,
+                epochs: 10,
+                minibatch: 8,
+                target_kl,
+                ..l.ppo.clone()
+            };
+            l.opt.lr = 0.05;
+            let mut rng = ChaCha8Rng::seed_from_u64(4);
+            let rows: Vec<Vec<f32>> = (0..32)
+                .map(|i| {
+                    (0..4)
+                        .map(|j| ((i * 7 + j * 3) % 11) as f32 * 0.2 - 1.0)
+                        .collect()
+                })
+                .collect();
+            let acted = l.act(&mut rng, &rows).unwrap();
+            let adv: Vec<f32> = acted.actions.iter().map(|a| a[0] - 1.0).collect();
+            let batch = Batch {
+                obs: acted.obs,
+                actions: acted.actions.concat(),
+                logp: acted.logp,
+                ret: adv.clone(),
+                adv,
+            };
+            l.learn(&mut rng, &batch, 1).unwrap();
+            l.opt.step
+        };
+        assert_eq!(steps(None), 40, "10 epochs of 4 minibatches");
+        let stopped = steps(Some(1e-4));
+        assert!(stopped < 40 && stopped >= 1, "{stopped} Adam steps");
     }
 }

@@ -2,6 +2,7 @@
 //! [`Trainer::update`] collects a batch, computes GAE advantages, and runs the SGD passes.
 
 use std::collections::VecDeque;
+use std::ops::Range;
 use std::time::Instant;
 
 use rand::SeedableRng;
@@ -10,9 +11,40 @@ use rand_chacha::ChaCha8Rng;
 use super::config::TrainConfig;
 use super::env::TrainEnv;
 use super::error::{Fallible, LearnError};
-use super::learner::{gae, Batch, Learner, LossParts};
+use super::learner::{gae, Acted, Batch, Learner, LossParts};
 use super::vec_env::{EpisodeStats, VecEnv};
 use serde::{Deserialize, Serialize};
+
+/// The groups of envs that [`Trainer::collect`] pipelines: two halves (one group per env
+/// when there are two), or one group of a single env.
+pub fn pipeline_groups(n: usize) -> Vec<Range<usize>> {
+    if n < 2 {
+        return vec![0..n];
+    }
+    let half = n / 2;
+    vec![0..half, half..n]
+}
+
+/// One batch's transitions as [`Trainer::collect`] gathers them, per env.
+struct Collecting {
+    seqs: Vec<Batch>,
+    values: Vec<Vec<f32>>,
+    rewards: Vec<Vec<f32>>,
+    dones: Vec<Vec<bool>>,
+    raw: Vec<Vec<f32>>,
+}
+
+impl Collecting {
+    fn new(n: usize, t_len: usize) -> Self {
+        Self {
+            seqs: vec![Batch::default(); n],
+            values: vec![Vec::new(); n],
+            rewards: vec![Vec::new(); n],
+            dones: vec![Vec::new(); n],
+            raw: Vec::with_capacity(n * t_len),
+        }
+    }
+}
 
 /// Episodes the learning curve averages over.
 pub const CURVE_WINDOW: usize = 20;
@@ -44,6 +76,8 @@ pub struct UpdateStats {
     pub clip_frac: f32,
     /// Environment steps per second of this update (collection and learning).
     pub steps_per_s: f32,
+    /// Fraction of this update's wall time spent learning (the rest is collection).
+    pub learn_frac: f32,
 }
 
 /// A PPO learner and its environments.
@@ -84,8 +118,16 @@ impl Progress {
     }
 
     /// The stats of the update just counted: the curve window's means, the learner's last
-    /// loss parts, and the steps per second since `steps_before` at `started`.
-    pub fn stats(&self, parts: LossParts, steps_before: u64, started: Instant) -> UpdateStats {
+    /// loss parts, and the steps per second since `steps_before` at `started`, of which
+    /// `learn_s` seconds were spent learning.
+    pub fn stats(
+        &self,
+        parts: LossParts,
+        steps_before: u64,
+        started: Instant,
+        learn_s: f32,
+    ) -> UpdateStats {
+        let wall = started.elapsed().as_secs_f32();
         let n = self.recent.len() as f32;
         let mean = |f: fn(&EpisodeStats) -> f32| {
             if n == 0.0 {
@@ -106,7 +148,8 @@ impl Progress {
             entropy: parts[2],
             approx_kl: parts[3],
             clip_frac: parts[4],
-            steps_per_s: (self.steps - steps_before) as f32 / started.elapsed().as_secs_f32(),
+            steps_per_s: (self.steps - steps_before) as f32 / wall,
+            learn_frac: learn_s / wall,
         }
     }
 }
@@ -151,49 +194,82 @@ impl Trainer {
         }
     }
 
-    /// Collects `ceil(train_batch / n)` steps from each of the `n` envs.
+    /// Collects `ceil(train_batch / n)` steps from each of the `n` envs. The envs are stepped
+    /// in [`pipeline_groups`] groups: while one group's workers step, the main thread samples
+    /// the next group's actions, so inference overlaps the env steps. Actions are drawn from
+    /// the run's RNG in env order at every step whatever the grouping, so a seed gives one
+    /// run.
     fn collect(&mut self) -> Fallible<Batch> {
         let n = self.envs.len();
         let t_len = self.config.ppo.train_batch.div_ceil(n);
         let (gamma, lambda) = (self.config.ppo.gamma, self.config.ppo.gae_lambda);
-        let width = self.learner.net.obs_len;
-        let mut seqs: Vec<Batch> = vec![Batch::default(); n];
-        let mut values = vec![Vec::new(); n];
-        let mut rewards = vec![Vec::new(); n];
-        let mut dones = vec![Vec::new(); n];
-        let mut raw = Vec::with_capacity(n * t_len);
+        let groups = pipeline_groups(n);
+        let mut c = Collecting::new(n, t_len);
+        let mut pending: Option<(Range<usize>, Acted, Vec<Vec<f32>>)> = None;
         for _ in 0..t_len {
-            let current = self.envs.obs().to_vec();
-            let acted = self.learner.act(&mut self.rng, &current)?;
-            let stepped = self.envs.step(acted.actions.clone());
-            for (k, s) in stepped.into_iter().enumerate() {
-                seqs[k]
-                    .obs
-                    .extend_from_slice(&acted.obs[k * width..(k + 1) * width]);
-                seqs[k].actions.extend_from_slice(&acted.actions[k]);
-                seqs[k].logp.push(acted.logp[k]);
-                values[k].push(acted.values[k]);
-                let mut r = s.reward;
-                if let Some(last) = &s.truncated_obs {
-                    r += gamma * self.learner.values(std::slice::from_ref(last))?[0];
+            for range in &groups {
+                if let Some(p) = pending.take_if(|p| p.0 == *range) {
+                    self.record(&mut c, p, gamma)?;
                 }
-                rewards[k].push(r);
-                dones[k].push(s.episode.is_some());
-                if let Some(ep) = s.episode {
-                    self.progress.episode(ep);
+                let current = self.envs.obs()[range.clone()].to_vec();
+                let acted = self.learner.act(&mut self.rng, &current)?;
+                self.envs.send(range.start, acted.actions.clone());
+                if let Some(p) = pending.take() {
+                    self.record(&mut c, p, gamma)?;
                 }
+                pending = Some((range.clone(), acted, current));
             }
-            raw.extend(current);
-            self.progress.steps += n as u64;
+        }
+        if let Some(p) = pending.take() {
+            self.record(&mut c, p, gamma)?;
         }
         let last_v = self.learner.values(self.envs.obs())?;
         let mut batch = Batch::default();
-        for (k, mut seq) in seqs.into_iter().enumerate() {
-            (seq.adv, seq.ret) = gae(&rewards[k], &values[k], &dones[k], last_v[k], gamma, lambda);
+        for (k, mut seq) in c.seqs.into_iter().enumerate() {
+            (seq.adv, seq.ret) = gae(
+                &c.rewards[k],
+                &c.values[k],
+                &c.dones[k],
+                last_v[k],
+                gamma,
+                lambda,
+            );
             batch.extend(seq);
         }
-        self.learner.norm.update(&raw);
+        self.learner.norm.update(&c.raw);
         Ok(batch)
+    }
+
+    /// Waits for the steps of the envs in `range` that acted as `acted` on `current`, and
+    /// adds the transitions to `c`.
+    fn record(
+        &mut self,
+        c: &mut Collecting,
+        (range, acted, current): (Range<usize>, Acted, Vec<Vec<f32>>),
+        gamma: f32,
+    ) -> Fallible<()> {
+        let width = self.learner.net.obs_len;
+        let stepped = self.envs.receive(range.clone());
+        for (j, (k, s)) in range.zip(stepped).enumerate() {
+            let seq = &mut c.seqs[k];
+            seq.obs
+                .extend_from_slice(&acted.obs[j * width..(j + 1) * width]);
+            seq.actions.extend_from_slice(&acted.actions[j]);
+            seq.logp.push(acted.logp[j]);
+            c.values[k].push(acted.values[j]);
+            let mut r = s.reward;
+            if let Some(last) = &s.truncated_obs {
+                r += gamma * self.learner.values(std::slice::from_ref(last))?[0];
+            }
+            c.rewards[k].push(r);
+            c.dones[k].push(s.episode.is_some());
+            if let Some(ep) = s.episode {
+                self.progress.episode(ep);
+            }
+            self.progress.steps += 1;
+        }
+        c.raw.extend(current);
+        Ok(())
     }
 
     /// One PPO iteration: collect a batch, then `epochs` passes of minibatch SGD.
@@ -202,9 +278,11 @@ impl Trainer {
         let steps_before = self.progress.steps;
         let batch = self.collect()?;
         let at = self.progress.updates + 1;
+        let learning = Instant::now();
         let parts = self.learner.learn(&mut self.rng, &batch, at)?;
+        let learn_s = learning.elapsed().as_secs_f32();
         self.progress.updates = at;
-        Ok(self.progress.stats(parts, steps_before, started))
+        Ok(self.progress.stats(parts, steps_before, started, learn_s))
     }
 
     /// Whether the run has reached `total_steps`.
@@ -312,6 +390,38 @@ branch = [32]
         // Far below the goal it pushes up, far above it pushes down.
         assert!(mean_action(&t, &[-0.8, 0.6])[0] > 0.3);
         assert!(mean_action(&t, &[0.8, -0.6])[0] < -0.3);
+    }
+
+    #[test]
+    fn pipelined_groups_cover_every_env_once() {
+        assert_eq!(pipeline_groups(1), vec![0..1]);
+        assert_eq!(pipeline_groups(2), vec![0..1, 1..2]);
+        assert_eq!(pipeline_groups(5), vec![0..2, 2..5]);
+    }
+
+    /// The pipelined collection (three envs: groups of one and two) gives one run per seed.
+    #[test]
+    fn the_same_seed_gives_the_same_run() {
+        let run = || {
+            let mut c = config("[ppo]\nlr = 1e-3\ntrain_batch = 60\nminibatch = 20\nepochs = 2");
+            c.num_envs = 3;
+            let mut t = trainer(c, || Box::new(PointMass::new()));
+            let stats: Vec<f32> = (0..3).map(|_| t.update().unwrap().policy_loss).collect();
+            let params: Vec<Vec<f32>> = t
+                .learner
+                .net
+                .params
+                .vars()
+                .values()
+                .map(|v| v.as_tensor().flatten_all().unwrap().to_vec1().unwrap())
+                .collect();
+            (stats, params, t.progress)
+        };
+        let (a, b) = (run(), run());
+        assert_eq!(a.0, b.0);
+        assert_eq!(a.1, b.1);
+        assert_eq!(a.2, b.2);
+        assert_eq!(a.2.steps, 180);
     }
 
     #[test]

@@ -257,6 +257,7 @@ impl SimulTrainer {
         }
         self.progress.updates += 1;
         let (lambda, at) = (self.config.ppo.gae_lambda, self.progress.updates);
+        let learning = Instant::now();
         for s in 0..3 {
             let mut batch = Batch::default();
             for (k, seq) in seqs[s].iter().enumerate() {
@@ -303,7 +304,8 @@ impl SimulTrainer {
             parts = self.master.learn(&mut self.rng, &batch, at)?;
             self.master.norm.update(&master_raw);
         }
-        Ok(self.progress.stats(parts, steps_before, started))
+        let learn_s = learning.elapsed().as_secs_f32();
+        Ok(self.progress.stats(parts, steps_before, started, learn_s))
     }
 
     /// Whether the run has reached `total_steps`.

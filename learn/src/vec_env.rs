@@ -250,16 +250,29 @@ impl VecEnv {
 
     /// Steps every env with its action (all in parallel).
     pub fn step(&mut self, actions: Vec<Vec<f32>>) -> Vec<Stepped> {
-        for (w, a) in self.workers.iter().zip(actions) {
+        self.send(0, actions);
+        self.receive(0..self.workers.len())
+    }
+
+    /// Starts stepping envs `first..first + actions.len()` with their actions and returns at
+    /// once; [`VecEnv::receive`] collects their steps. The caller may act for other envs in
+    /// the meantime (inference overlapping the env steps).
+    pub fn send(&mut self, first: usize, actions: Vec<Vec<f32>>) {
+        for (w, a) in self.workers[first..].iter().zip(actions) {
             w.tx.send(Request::Step(a)).expect("env worker alive");
         }
-        let out: Vec<Stepped> = (0..self.workers.len())
+    }
+
+    /// Waits for the steps of envs `range` started by [`VecEnv::send`], in env order.
+    pub fn receive(&mut self, range: std::ops::Range<usize>) -> Vec<Stepped> {
+        let out: Vec<Stepped> = range
+            .clone()
             .map(|k| match self.ask(k) {
                 Reply::Stepped(s) => *s,
                 _ => unreachable!("a step request gets a step reply"),
             })
             .collect();
-        for (o, s) in self.obs.iter_mut().zip(&out) {
+        for (o, s) in self.obs[range].iter_mut().zip(&out) {
             o.clone_from(&s.obs);
         }
         out

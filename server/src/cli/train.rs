@@ -93,10 +93,23 @@ pub struct GridArgs {
 
 /// Runs `pirate train`.
 pub fn run(args: TrainArgs) -> anyhow::Result<()> {
+    one_candle_thread();
     match args.command {
         Some(TrainCommand::Plot(p)) => plot_run(p),
         Some(TrainCommand::Grid(g)) => grid(g),
         None => one_run(args.run),
+    }
+}
+
+/// Candle (the trainer's tensors) takes its thread count from `RAYON_NUM_THREADS` at every
+/// matrix product, and without it parses `/proc/cpuinfo` each time. Unset, it is set to 1
+/// here, before any thread starts: the networks' products are small, the env threads keep
+/// the cores busy during collection, and a second candle thread spin-waits whenever another
+/// process holds the other core (measured: one thread trains faster on this 2-core
+/// machine). Set it to use more.
+fn one_candle_thread() {
+    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
+        std::env::set_var("RAYON_NUM_THREADS", "1");
     }
 }
 
@@ -131,8 +144,12 @@ fn bar(total: u64) -> ProgressBar {
 
 fn message(s: &UpdateStats) -> String {
     format!(
-        "update {} · episode reward {:.2} · distance {:.2} m · {:.0} steps/s",
-        s.update, s.mean_reward, s.mean_distance_m, s.steps_per_s
+        "update {} · episode reward {:.2} · distance {:.2} m · {:.0} steps/s ({:.0}% learning)",
+        s.update,
+        s.mean_reward,
+        s.mean_distance_m,
+        s.steps_per_s,
+        100.0 * s.learn_frac
     )
 }
 

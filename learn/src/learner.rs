@@ -435,6 +435,6 @@ mod tests {
         };
         assert_eq!(steps(None), 40, "10 epochs of 4 minibatches");
         let stopped = steps(Some(1e-4));
-        assert!(stopped < 40 && stopped >= 1, "{stopped} Adam steps");
+        assert!((1..40).contains(&stopped), "{stopped} Adam steps");
     }
 }

@@ -18,11 +18,11 @@ use serde::{Deserialize, Serialize};
 /// The groups of envs that [`Trainer::collect`] pipelines: two halves (one group per env
 /// when there are two), or one group of a single env.
 pub fn pipeline_groups(n: usize) -> Vec<Range<usize>> {
-    if n < 2 {
-        return vec![0..n];
-    }
     let half = n / 2;
-    vec![0..half, half..n]
+    [0..half, half..n]
+        .into_iter()
+        .filter(|r| !r.is_empty())
+        .collect()
 }
 
 /// One batch's transitions as [`Trainer::collect`] gathers them, per env.

@@ -271,8 +271,9 @@ impl ActorCritic {
         let Some(e) = &self.encoder else {
             return Ok(x.clone());
         };
-        let kin = x.narrow(1, 0, KINEMATIC_LEN)?;
-        let f = e.features(x, KINEMATIC_LEN)?;
+        let kin_len = x.dim(1)? - e.size.0 * e.size.1;
+        let kin = x.narrow(1, 0, kin_len)?;
+        let f = e.features(x, kin_len)?;
         let f = e.dense.forward(&f)?.relu()?;
         Tensor::cat(&[kin, f], 1)
     }
@@ -333,6 +334,7 @@ impl ActorCritic {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pirate_sim::env::KINEMATIC_LEN;
 
     #[test]
     fn the_im2col_encoder_matches_candles_convolutions() {

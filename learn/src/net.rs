@@ -342,8 +342,7 @@ mod tests {
         let net = NetConfig {
             trunk: 8,
             branch: vec![8],
-            conv_filters: [3, 4],
-            conv_dense: 6,
+            ..NetConfig::default()
         };
         let space = ActionSpace::Discrete(2);
         let ac =

@@ -7,6 +7,7 @@ use candle_core::{Device, Tensor};
 
 use pirate_sim::env::layout::KINEMATIC;
 use pirate_sim::robot::actuators::{limits, position_action};
+use pirate_sim::robot::layout::NUM_WHEELS;
 use pirate_sim::robot::{ControlMode, RobotParams, NUM_ACTUATORS};
 
 use super::error::Fallible;
@@ -15,8 +16,8 @@ use super::learner::Learner;
 /// Name of the policy mean's output bias among the network's variables.
 const MEAN_BIAS: &str = "pi_out.bias";
 
-/// Index of the first joint among the actuators (wheels come first in action order).
-const FIRST_JOINT: usize = 6;
+/// Index of the first joint among the actuators (the wheels come first in action order).
+const FIRST_JOINT: usize = NUM_WHEELS;
 
 /// The mean over `observations` (raw, kinematic block first) of the action that holds each
 /// one's posture under `modes`.

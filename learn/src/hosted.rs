@@ -231,7 +231,7 @@ impl Environment for HostedSkillEnv {
         self.pending = None;
         let step = step_as(self.pipes.env_mut(), Some(self.skill), &to_action(values))?;
         self.obs.clone_from(&step.obs);
-        if let Some(c) = self.stretch.clone() {
+        if let Some(c) = self.stretch {
             let step = self.judge_stretch(step, &c);
             self.over = step.terminated || step.truncated;
             return Ok(step);

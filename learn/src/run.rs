@@ -91,7 +91,7 @@ pub fn build_envs(config: &TrainConfig) -> Fallible<Vec<Box<dyn TrainEnv>>> {
                         let hosted = HostedSkillEnv::new(scenarios, &env, host, skill)?;
                         return Ok(match &config.env.stretch {
                             Some(stretch) => {
-                                Box::new(hosted.with_stretches(stretch.clone(), config.ppo.gamma))
+                                Box::new(hosted.with_stretches(*stretch, config.ppo.gamma))
                             }
                             None => Box::new(hosted),
                         });

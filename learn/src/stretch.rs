@@ -13,7 +13,7 @@ use pirate_policies::scripted::sensing::{Bend, Sensed};
 use pirate_policies::skill::Skill;
 
 /// How a stretch is judged; every field has a default, so `[env.stretch]` alone turns it on.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StretchConfig {
     /// Probability that the host runs one of the skill's stretches itself before the episode

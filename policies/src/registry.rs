@@ -14,7 +14,7 @@ use crate::baselines::{NaiveDrive, RandomPolicy};
 use crate::executor::{Hierarchical, SkillSet};
 use crate::goal_stop::GoalStop;
 use crate::onnx::card::DepthSize;
-use crate::onnx::{self, Discovered, ModelCard, OnnxError, Role, SkillSource};
+use crate::onnx::{self, Discovered, ModelCard, OnnxError, OnnxPolicy, Role, SkillSource};
 use crate::policy::{Policy, PolicyError};
 use crate::skill::Skill;
 use pirate_sim::env::{EnvConfig, Frame, StateSet};
@@ -233,7 +233,8 @@ fn model_skills(card: &ModelCard, card_path: &Path, dir: &Path) -> Result<SkillS
         Role::Master => skill_set(|s| match card.skill_source(s) {
             Some(SkillSource::Card(name)) => {
                 let path = dir.join(format!("{name}.json"));
-                let skill_frame = ModelCard::load(&path)?.frame;
+                let policy = OnnxPolicy::load(&path)?;
+                let skill_frame = policy.card().frame;
                 if skill_frame != card.frame {
                     return Err(OnnxError::SkillFrame {
                         master: card_path.to_path_buf(),
@@ -242,7 +243,7 @@ fn model_skills(card: &ModelCard, card_path: &Path, dir: &Path) -> Result<SkillS
                         skill_frame,
                     });
                 }
-                onnx::load_policy(path).map(|p| stopping_at_goal(s, p))
+                Ok(stopping_at_goal(s, Box::new(policy)))
             }
             _ => Ok(crate::scripted::skill(s)),
         }),

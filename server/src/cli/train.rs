@@ -144,10 +144,11 @@ fn bar(total: u64) -> ProgressBar {
 
 fn message(s: &UpdateStats) -> String {
     format!(
-        "update {} · episode reward {:.2} · distance {:.2} m · {:.0} steps/s ({:.0}% learning)",
+        "update {} · episode reward {:.2} · distance {:.2} m · success {:.0}% · {:.0} steps/s ({:.0}% learning)",
         s.update,
         s.mean_reward,
         s.mean_distance_m,
+        100.0 * s.success_rate,
         s.steps_per_s,
         100.0 * s.learn_frac
     )

@@ -376,6 +376,9 @@ impl TrainConfig {
                 return Err(LearnError::config("`env.stretch` needs `env.within`"));
             }
             stretch.check().map_err(LearnError::config)?;
+            if stretch.episodes_per_task > 1 && self.warm_start.is_some() {
+                return Err(LearnError::NoExpertInSnapshots);
+            }
         }
         if self.env.within.is_some() && self.regime != Regime::Skill {
             return Err(LearnError::config(
@@ -460,6 +463,17 @@ state_set = "kinematic"
             .unwrap_err()
             .to_string()
             .contains("`env.stretch` needs `env.within`"));
+        let snapshots = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../policies/configs/experiments/enter-turn-snapshots-visual-robot.toml"
+        ))
+        .unwrap();
+        assert!(TrainConfig::from_toml(&snapshots).is_ok());
+        let cloned = format!("{snapshots}\n[warm_start]\nexpert = \"scripted\"\nsteps = 100\n");
+        assert!(matches!(
+            TrainConfig::from_toml(&cloned),
+            Err(LearnError::NoExpertInSnapshots)
+        ));
     }
 
     /// Every config file under `dir`, its subdirectories included.

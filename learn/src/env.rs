@@ -23,6 +23,19 @@ pub trait TrainEnv: Environment<Action = [f32]> {
     fn expert_action(&mut self) -> Fallible<Vec<f32>> {
         Err(LearnError::NoExpert)
     }
+
+    /// How many episodes in a row start from one task (one reset's network and host run);
+    /// 1, the default, gives each episode its own task.
+    fn episodes_per_task(&self) -> u64 {
+        1
+    }
+
+    /// Starts episode `part` (0-based, below [`TrainEnv::episodes_per_task`]) of the task
+    /// `seed`; the same `(seed, part)` always gives the same episode start.
+    fn reset_part(&mut self, seed: u64, part: u64) -> (Vec<f32>, Info) {
+        debug_assert!(part < self.episodes_per_task());
+        self.reset(seed)
+    }
 }
 
 /// The pipe environments of a run: one [`Env`] per scenario, the episode seed choosing which.

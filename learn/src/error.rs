@@ -147,6 +147,12 @@ pub enum LearnError {
     /// Behaviour cloning asked an environment without an expert for a label.
     #[error("this environment has no expert: `warm_start` needs regime `skill` or `master`")]
     NoExpert,
+    /// Episodes restored from snapshots of a host's task have no expert to label them.
+    #[error(
+        "episodes started from snapshots have no expert labels: `warm_start` does not go \
+         with `env.stretch.episodes_per_task` above 1"
+    )]
+    NoExpertInSnapshots,
     /// The expert could not label a state.
     #[error("expert: {0}")]
     Expert(#[source] PolicyError),

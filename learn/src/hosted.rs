@@ -21,6 +21,25 @@ const RESET_TRIES: u64 = 20;
 /// Salt of the RNG that decides which of a task's stretches an episode starts at.
 const SKIP_SALT: u64 = 0x5354_5245_5443_4845;
 
+/// Most stretch starts kept from one task run (a network has a handful of bends).
+const MAX_STARTS: usize = 16;
+
+/// A state where the host handed control to the trained skill, kept to start episodes from.
+struct Start {
+    /// The environment at that state (a snapshot of the whole simulation).
+    env: Env,
+    /// The observation there.
+    obs: Vec<f32>,
+}
+
+/// The stretch starts of one task run by the host.
+struct Task {
+    /// The seed the task was asked for.
+    seed: u64,
+    /// Its starts, in the order the host met them (empty: no run reached the skill).
+    starts: Vec<Start>,
+}
+
 /// Where the host left the episode: at a switch of control, or at its end.
 enum Handover {
     /// The skill to act next changed; the rewards the host collected on the way.
@@ -44,6 +63,8 @@ pub struct HostedSkillEnv {
     stretch: Option<StretchConfig>,
     running: Option<Stretch>,
     gamma: f32,
+    /// The task whose snapshots episodes start from (with `episodes_per_task` above 1).
+    task: Option<Task>,
 }
 
 impl HostedSkillEnv {
@@ -65,6 +86,7 @@ impl HostedSkillEnv {
             stretch: None,
             running: None,
             gamma: 1.0,
+            task: None,
         })
     }
 
@@ -156,6 +178,68 @@ impl HostedSkillEnv {
         }
     }
 
+    /// Runs the host through the whole task `seed` (its own skill taking every stretch),
+    /// keeping a snapshot at each state where it hands control to the trained skill.
+    fn gather(&mut self, seed: u64) -> Vec<Start> {
+        self.obs = self.pipes.reset(seed).0;
+        self.host.reset(seed);
+        self.pending = None;
+        self.over = false;
+        let mut starts = Vec::new();
+        while starts.len() < MAX_STARTS {
+            if let Handover::Ended(_) = self.run_host(true) {
+                break;
+            }
+            starts.push(Start {
+                env: self.pipes.env().clone(),
+                obs: self.obs.clone(),
+            });
+            if let Handover::Ended(_) = self.run_host(false) {
+                break;
+            }
+        }
+        starts
+    }
+
+    /// Puts the episode at start `part` (in turn) of task `seed`, running the task first
+    /// unless it is the one already gathered. Whether there was a start to put it at.
+    fn start_from_snapshot(&mut self, seed: u64, part: u64) -> bool {
+        if self.task.as_ref().is_none_or(|t| t.seed != seed) {
+            let mut starts = Vec::new();
+            for k in 0..RESET_TRIES {
+                starts = self.gather(seed.wrapping_add(k.wrapping_mul(0x1_0000_0000)));
+                if !starts.is_empty() {
+                    break;
+                }
+            }
+            self.task = Some(Task { seed, starts });
+        }
+        let Some(start) = self.task.as_ref().and_then(|t| {
+            let n = t.starts.len() as u64;
+            (n > 0).then(|| &t.starts[(part % n) as usize])
+        }) else {
+            return false;
+        };
+        *self.pipes.env_mut() = start.env.clone();
+        self.obs.clone_from(&start.obs);
+        self.pending = None;
+        self.over = false;
+        true
+    }
+
+    /// Begins judging a stretch at the current state (with a stretch configuration).
+    fn begin_stretch(&mut self) {
+        self.running = match (&self.stretch, self.sensed()) {
+            (Some(c), Some(sensed)) => Some(Stretch::begin(self.skill, &sensed, c)),
+            _ => None,
+        };
+    }
+
+    /// Whether episodes start from snapshots of a task run once.
+    fn snapshots(&self) -> bool {
+        self.episodes_per_task() > 1
+    }
+
     /// The privileged state of the running episode's world, for judging a stretch.
     fn sensed(&self) -> Option<Sensed> {
         self.pipes.env().world().map(sensing::sense)
@@ -207,21 +291,9 @@ impl Environment for HostedSkillEnv {
         }
     }
 
+    /// The first episode of task `seed` ([`TrainEnv::reset_part`] with part 0).
     fn reset(&mut self, seed: u64) -> (Vec<f32>, Info) {
-        let skip = self.stretch.as_ref().map_or(0.0, |c| c.skip);
-        for k in 0..RESET_TRIES {
-            let s = seed.wrapping_add(k.wrapping_mul(0x1_0000_0000));
-            if self.start(s, skip) {
-                self.running = match (&self.stretch, self.sensed()) {
-                    (Some(c), Some(sensed)) => Some(Stretch::begin(self.skill, &sensed, c)),
-                    _ => None,
-                };
-                return (self.obs.clone(), self.pipes.env().info());
-            }
-        }
-        tracing::warn!("no episode from seed {seed} reached {}", self.skill.name());
-        self.over = true;
-        (self.obs.clone(), self.pipes.env().info())
+        self.reset_part(seed, 0)
     }
 
     fn step(&mut self, values: &[f32]) -> Result<Step, ResetNeeded> {
@@ -257,6 +329,9 @@ impl Environment for HostedSkillEnv {
 impl TrainEnv for HostedSkillEnv {
     /// The host's own skill's action for the current state (asked of the host once per state).
     fn expert_action(&mut self) -> Fallible<Vec<f32>> {
+        if self.snapshots() {
+            return Err(LearnError::NoExpertInSnapshots);
+        }
         if self.pending.is_none() && !self.over {
             let ctx = Context {
                 obs: &self.obs,
@@ -267,6 +342,28 @@ impl TrainEnv for HostedSkillEnv {
             self.pending = Some(command);
         }
         Ok(self.label.clone())
+    }
+
+    fn episodes_per_task(&self) -> u64 {
+        self.stretch
+            .map_or(1, |c| u64::from(c.episodes_per_task.max(1)))
+    }
+
+    fn reset_part(&mut self, seed: u64, part: u64) -> (Vec<f32>, Info) {
+        let reached = if self.snapshots() {
+            self.start_from_snapshot(seed, part)
+        } else {
+            let skip = self.stretch.as_ref().map_or(0.0, |c| c.skip);
+            (0..RESET_TRIES)
+                .any(|k| self.start(seed.wrapping_add(k.wrapping_mul(0x1_0000_0000)), skip))
+        };
+        if reached {
+            self.begin_stretch();
+        } else {
+            tracing::warn!("no episode from seed {seed} reached {}", self.skill.name());
+            self.over = true;
+        }
+        (self.obs.clone(), self.pipes.env().info())
     }
 }
 
@@ -356,6 +453,51 @@ mod tests {
         assert!(
             limp.iter().all(|(how, n)| how != "success" && *n < 100),
             "{limp:?}"
+        );
+    }
+
+    #[test]
+    fn snapshot_starts_are_the_same_for_a_seed_and_part_whatever_ran_before() {
+        let env = || {
+            let host = registry::Registry::bundled().agent("scripted").unwrap();
+            let c = StretchConfig {
+                episodes_per_task: 4,
+                ..StretchConfig::default()
+            };
+            HostedSkillEnv::new(
+                &["skill-stretches".to_string()],
+                &EnvConfig::default(),
+                host,
+                Skill::EnterTurn,
+            )
+            .unwrap()
+            .with_stretches(c, 0.99)
+        };
+        let mut a = env();
+        assert_eq!(a.episodes_per_task(), 4);
+        let firsts: Vec<(Vec<f32>, Info)> = (0..4).map(|p| a.reset_part(1002, p)).collect();
+        // The starts are hand-overs at the task's different bends, after the host's run-up.
+        assert!(firsts.iter().any(|(_, info)| info.steps > 0));
+        assert_ne!(firsts[0].0, firsts[1].0);
+        let mut b = env();
+        assert_eq!(b.reset_part(1002, 3), firsts[3]);
+        assert!(matches!(
+            b.expert_action(),
+            Err(LearnError::NoExpertInSnapshots)
+        ));
+        // The stretch runs from the snapshot and is judged: holding still fails it.
+        let mut n = 0;
+        let end = loop {
+            let step = b.step(&[0.0; 12]).unwrap();
+            n += 1;
+            if step.terminated || step.truncated {
+                break step;
+            }
+        };
+        assert!(
+            !end.info.succeeded() && n <= 400,
+            "{n} steps: {:?}",
+            end.info
         );
     }
 }

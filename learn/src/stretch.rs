@@ -17,8 +17,14 @@ use pirate_policies::skill::Skill;
 #[serde(deny_unknown_fields, default)]
 pub struct StretchConfig {
     /// Probability that the host runs one of the skill's stretches itself before the episode
-    /// starts, so that episodes start at every bend of a network, not only the first.
+    /// starts, so that episodes start at every bend of a network, not only the first (with
+    /// `episodes_per_task` 1 only).
     pub skip: f32,
+    /// Episodes served from one task: above 1, the host runs the whole task once, keeping a
+    /// snapshot wherever it hands control to the skill, and the episodes start from those
+    /// snapshots in turn (each stretch of the network, several times), so that the host's
+    /// run-up is paid once per task instead of once per episode.
+    pub episodes_per_task: u32,
     /// Reward added at the step that reaches the goal.
     pub bonus: f32,
     /// Reward added (subtracted when positive) at the step that loses the stretch.
@@ -45,6 +51,7 @@ impl Default for StretchConfig {
     fn default() -> Self {
         Self {
             skip: 0.5,
+            episodes_per_task: 1,
             bonus: 5.0,
             failure_penalty: 0.0,
             max_steps: 400,
@@ -74,6 +81,10 @@ impl StretchConfig {
             (
                 self.failure_penalty.is_finite(),
                 "`env.stretch.failure_penalty` must be finite",
+            ),
+            (
+                self.episodes_per_task > 0,
+                "`env.stretch.episodes_per_task` must be positive",
             ),
             (
                 self.max_steps > 0,

@@ -79,9 +79,19 @@ impl Slot {
         self.state.episode += 1;
         self.state.actions.clear();
         self.reward = 0.0;
-        let seed = episode_seed(self.run_seed, self.offset, self.index, self.state.episode);
-        self.obs = self.env.reset(seed).0;
+        self.obs = self.reset(self.state.episode);
         self.obs.clone()
+    }
+
+    /// Resets the env to the start of episode `episode` (1-based): part `(episode − 1) % k`
+    /// of task `(episode − 1) / k + 1`, `k` being the env's episodes per task (with `k = 1`
+    /// the task number is the episode number).
+    fn reset(&mut self, episode: u64) -> Vec<f32> {
+        let k = self.env.episodes_per_task().max(1);
+        let n = episode.saturating_sub(1);
+        let (task, part) = (n / k + 1, n % k);
+        let seed = episode_seed(self.run_seed, self.offset, self.index, task);
+        self.env.reset_part(seed, part).0
     }
 
     fn step(&mut self, action: Vec<f32>) -> Stepped {
@@ -120,8 +130,7 @@ impl Slot {
     }
 
     fn restore(&mut self, state: SlotState) -> Vec<f32> {
-        let seed = episode_seed(self.run_seed, self.offset, self.index, state.episode);
-        self.obs = self.env.reset(seed).0;
+        self.obs = self.reset(state.episode);
         self.reward = 0.0;
         for a in &state.actions {
             let s = self.env.step(a).unwrap_or_else(never_unreset);
@@ -321,5 +330,92 @@ impl Drop for VecEnv {
                 let _ = h.join();
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pirate_sim::env::{ActionSpace, Environment, Info};
+
+    /// Two-step episodes in tasks of three: the observation names the task's seed, the part
+    /// and the sum of the actions so far.
+    struct Parts {
+        seed: u64,
+        part: u64,
+        sum: f32,
+        steps: u32,
+    }
+
+    impl Environment for Parts {
+        type Action = [f32];
+        fn observation_len(&self) -> usize {
+            3
+        }
+        fn action_space(&self) -> ActionSpace {
+            ActionSpace::Continuous { mask: vec![true] }
+        }
+        fn reset(&mut self, seed: u64) -> (Vec<f32>, Info) {
+            self.reset_part(seed, 0)
+        }
+        fn step(&mut self, a: &[f32]) -> Result<Step, ResetNeeded> {
+            self.sum += a[0];
+            self.steps += 1;
+            Ok(Step {
+                obs: self.obs(),
+                reward: a[0],
+                terminated: self.steps == 2,
+                truncated: false,
+                info: Info::default(),
+            })
+        }
+    }
+
+    impl Parts {
+        fn obs(&self) -> Vec<f32> {
+            vec![(self.seed % 1000) as f32, self.part as f32, self.sum]
+        }
+    }
+
+    impl TrainEnv for Parts {
+        fn episodes_per_task(&self) -> u64 {
+            3
+        }
+        fn reset_part(&mut self, seed: u64, part: u64) -> (Vec<f32>, Info) {
+            (self.seed, self.part, self.sum, self.steps) = (seed, part, 0.0, 0);
+            (self.obs(), Info::default())
+        }
+    }
+
+    fn parts() -> Box<dyn TrainEnv> {
+        Box::new(Parts {
+            seed: 0,
+            part: 0,
+            sum: 0.0,
+            steps: 0,
+        })
+    }
+
+    #[test]
+    fn episodes_of_one_task_share_its_seed_and_a_restore_rebuilds_the_running_one() {
+        let mut envs = VecEnv::new(vec![parts()], 7, 0);
+        let mut starts = vec![envs.obs()[0].clone()];
+        for _ in 0..6 {
+            envs.step(vec![vec![0.5]]);
+            if let Some(s) = envs.step(vec![vec![0.25]]).pop() {
+                starts.push(s.obs);
+            }
+        }
+        let part_of: Vec<f32> = starts.iter().map(|o| o[1]).collect();
+        assert_eq!(part_of, [0.0, 1.0, 2.0, 0.0, 1.0, 2.0, 0.0]);
+        let seeds: Vec<f32> = starts.iter().map(|o| o[0]).collect();
+        assert!(seeds[0] == seeds[2] && seeds[3] == seeds[5] && seeds[0] != seeds[3]);
+        envs.step(vec![vec![0.5]]);
+        let state = envs.state();
+        let mut again = VecEnv::new(vec![parts()], 7, 0);
+        again.restore(state).unwrap();
+        assert_eq!(again.obs(), envs.obs());
+        // Episode 7, part 0 of task 3, one action replayed.
+        assert_eq!(again.obs()[0][1..], [0.0, 0.5]);
     }
 }

@@ -187,6 +187,37 @@ impl World {
     }
 }
 
+/// A copy of the whole simulated state: bodies, colliders, joints, contacts (with their
+/// warm-start impulses), islands and time. Rapier's pipelines hold scratch buffers only and
+/// start empty in the copy, so a copy steps exactly as the original would (tested).
+impl Clone for World {
+    fn clone(&self) -> Self {
+        let p = &self.physics;
+        let physics = PhysicsWorld {
+            gravity: p.gravity,
+            integration_parameters: p.integration_parameters,
+            physics_pipeline: PhysicsPipeline::new(),
+            collision_pipeline: CollisionPipeline::new(),
+            islands: p.islands.clone(),
+            broad_phase: p.broad_phase.clone(),
+            narrow_phase: p.narrow_phase.clone(),
+            bodies: p.bodies.clone(),
+            colliders: p.colliders.clone(),
+            impulse_joints: p.impulse_joints.clone(),
+            multibody_joints: p.multibody_joints.clone(),
+            soft_bodies: p.soft_bodies.clone(),
+            ccd_solver: p.ccd_solver.clone(),
+        };
+        Self {
+            physics,
+            network: self.network.clone(),
+            robot: self.robot.clone(),
+            config: self.config,
+            time: self.time,
+        }
+    }
+}
+
 /// Human name of the k-th robot body in [`Robot::bodies`] order.
 pub fn body_name(k: usize) -> String {
     match k {

@@ -73,7 +73,9 @@ pub struct Step {
     pub info: Info,
 }
 
-/// The PIRATE environment over one scenario.
+/// The PIRATE environment over one scenario. A clone is a snapshot of the running episode:
+/// it steps on exactly as the original would.
+#[derive(Clone)]
 pub struct Env {
     scenario: Scenario,
     config: EnvConfig,
@@ -343,5 +345,39 @@ impl Environment for Env {
 
     fn step(&mut self, action: &Actuation) -> Result<Step, ResetNeeded> {
         Env::step(self, action)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario;
+
+    /// Steps `env` `n` times with a fixed action; returns the last observation and info.
+    fn run(env: &mut Env, n: usize) -> (Vec<Real>, Info) {
+        let action = Actuation::flat([0.5; NUM_ACTUATORS]);
+        let mut last = None;
+        for _ in 0..n {
+            let s = env.step(&action).unwrap();
+            last = Some((s.obs, s.info));
+        }
+        last.unwrap()
+    }
+
+    #[test]
+    fn a_clone_mid_episode_steps_exactly_as_the_original() {
+        let s = scenario::find("dynamic-3-junction").unwrap();
+        let config = EnvConfig {
+            state_set: StateSet::Visual,
+            ..EnvConfig::default()
+        };
+        let mut env = Env::new(s, config).unwrap();
+        env.reset(1000);
+        let before = run(&mut env, 20);
+        let mut copy = env.clone();
+        let original = run(&mut env, 30);
+        let copied = run(&mut copy, 30);
+        assert_ne!(before.0, original.0, "the robot moved");
+        assert_eq!(original, copied);
     }
 }

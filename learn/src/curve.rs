@@ -10,12 +10,15 @@ use serde::Deserialize;
 
 use super::error::{Fallible, FileOp, LearnError};
 use super::ppo::UpdateStats;
+#[cfg(doc)]
+use pirate_sim::env::RewardTerms;
 
 /// File of the learning curve in a run directory.
 pub const CURVE_FILE: &str = "curve.csv";
 
-/// Columns of `curve.csv`, in order.
-pub const CURVE_COLUMNS: [&str; 13] = [
+/// Columns of `curve.csv`, in order: the update's stats, then the recent episodes' mean
+/// reward by term (`reward_` and a [`RewardTerms::NAMES`] entry; absent in older curves).
+pub const CURVE_COLUMNS: [&str; 19] = [
     "update",
     "steps",
     "wall_s",
@@ -29,7 +32,16 @@ pub const CURVE_COLUMNS: [&str; 13] = [
     "approx_kl",
     "clip_frac",
     "steps_per_s",
+    "reward_progress",
+    "reward_clamping",
+    "reward_camera",
+    "reward_shaping",
+    "reward_bonus",
+    "reward_penalty",
 ];
+
+/// Columns of the curves written before the reward terms were logged.
+const OLD_COLUMNS: usize = 13;
 
 /// One row of `curve.csv`: an update's stats and the wall time when it finished; a value that
 /// was not finite (no episode had ended yet) is `None`.
@@ -61,6 +73,24 @@ pub struct CurveRow {
     pub clip_frac: Option<f32>,
     /// Environment steps per second of the update.
     pub steps_per_s: Option<f32>,
+    /// Mean progress term of the recent episodes' rewards.
+    #[serde(default)]
+    pub reward_progress: Option<f32>,
+    /// Mean clamping term.
+    #[serde(default)]
+    pub reward_clamping: Option<f32>,
+    /// Mean camera-alignment term.
+    #[serde(default)]
+    pub reward_camera: Option<f32>,
+    /// Mean shaping term.
+    #[serde(default)]
+    pub reward_shaping: Option<f32>,
+    /// Mean goal bonus.
+    #[serde(default)]
+    pub reward_bonus: Option<f32>,
+    /// Mean failure penalty.
+    #[serde(default)]
+    pub reward_penalty: Option<f32>,
 }
 
 impl CurveRow {
@@ -81,11 +111,17 @@ impl CurveRow {
             approx_kl: finite(s.approx_kl),
             clip_frac: finite(s.clip_frac),
             steps_per_s: finite(s.steps_per_s),
+            reward_progress: finite(s.mean_terms[0]),
+            reward_clamping: finite(s.mean_terms[1]),
+            reward_camera: finite(s.mean_terms[2]),
+            reward_shaping: finite(s.mean_terms[3]),
+            reward_bonus: finite(s.mean_terms[4]),
+            reward_penalty: finite(s.mean_terms[5]),
         }
     }
 
     /// The row's fields as they are written (serde's CSV writer would print floats otherwise).
-    fn record(&self) -> [String; 13] {
+    fn record(&self) -> [String; 19] {
         let v = |v: Option<f32>| v.map(|v| v.to_string()).unwrap_or_default();
         [
             self.update.to_string(),
@@ -101,6 +137,12 @@ impl CurveRow {
             v(self.approx_kl),
             v(self.clip_frac),
             v(self.steps_per_s),
+            v(self.reward_progress),
+            v(self.reward_clamping),
+            v(self.reward_camera),
+            v(self.reward_shaping),
+            v(self.reward_bonus),
+            v(self.reward_penalty),
         ]
     }
 }
@@ -163,6 +205,12 @@ pub fn trim(path: &Path, updates: u64) -> Fallible<()> {
             let update = record.get(0).and_then(|u| u.parse::<u64>().ok());
             if update.is_some_and(|u| u <= updates) {
                 rows.push(record);
+            }
+        }
+        // A curve from before the reward terms gets empty term fields.
+        for row in &mut rows {
+            if row.len() == OLD_COLUMNS {
+                row.extend(std::iter::repeat_n("", CURVE_COLUMNS.len() - OLD_COLUMNS));
             }
         }
         rows
@@ -247,12 +295,16 @@ mod tests {
             );
             let copy = tmp.path().join(CURVE_FILE);
             write(&copy, &rows).unwrap();
-            assert_eq!(
-                std::fs::read_to_string(&copy).unwrap(),
-                std::fs::read_to_string(&path).unwrap(),
-                "{}",
-                path.display()
-            );
+            assert_eq!(read(&copy).unwrap(), rows, "{}", path.display());
+            // A curve in today's layout is written back byte for byte.
+            let text = std::fs::read_to_string(&path).unwrap();
+            let current = std::fs::read_to_string(&copy).unwrap();
+            if text.starts_with(&(CURVE_COLUMNS.join(",") + "\n")) {
+                assert_eq!(current, text, "{}", path.display());
+            }
+            let again = tmp.path().join("again.csv");
+            write(&again, &read(&copy).unwrap()).unwrap();
+            assert_eq!(std::fs::read_to_string(&again).unwrap(), current);
             checked += 1;
         }
         assert!(checked > 0);
@@ -264,8 +316,13 @@ mod tests {
 
     #[test]
     fn trimming_keeps_the_rows_up_to_the_checkpoint_verbatim() {
-        let text = std::fs::read_to_string(committed()).unwrap();
         let dir = TempDir::new("curve-trim");
+        // A curve from before the reward terms keeps its rows, the terms left empty.
+        let old = dir.path().join("old.csv");
+        std::fs::copy(committed(), &old).unwrap();
+        trim(&old, u64::MAX).unwrap();
+        assert_eq!(read(&old).unwrap(), read(&committed()).unwrap());
+        let text = std::fs::read_to_string(&old).unwrap();
         let copy = dir.path().join(CURVE_FILE);
         std::fs::write(&copy, &text).unwrap();
         trim(&copy, u64::MAX).unwrap();

@@ -4,7 +4,9 @@
 //! SIMUL's skill-and-actions env ([`SimulEnv`]). Each holds `sim::Env`s and steps them with
 //! an [`Actuation`]; none is a second environment type.
 
-use pirate_sim::env::{Action, Actuation, Env, EnvConfig, Environment, Info, ResetNeeded, Step};
+use pirate_sim::env::{
+    Action, Actuation, Env, EnvConfig, Environment, Info, ResetNeeded, RewardTerms, Step,
+};
 use pirate_sim::scenario::{self, Scenario};
 
 use pirate_policies::executor::{Master, SkillSet, OPTION_STEPS};
@@ -267,7 +269,7 @@ impl Environment for MasterEnv {
             obs: &self.obs,
             env,
         });
-        let mut reward = 0.0;
+        let mut terms = RewardTerms::default();
         let (mut terminated, mut truncated) = (false, false);
         for n in 0..OPTION_STEPS {
             let ctx = Context {
@@ -279,7 +281,7 @@ impl Environment for MasterEnv {
             }
             let action = policy.act(&ctx).map_or([0.0; 12], |cmd| *cmd.action());
             let step = step_as(env, Some(skill), &action)?;
-            reward += step.reward;
+            terms.add(&step.info.reward_terms);
             self.obs = step.obs;
             (terminated, truncated) = (step.terminated, step.truncated);
             if terminated || truncated {
@@ -288,10 +290,13 @@ impl Environment for MasterEnv {
         }
         Ok(Step {
             obs: self.obs.clone(),
-            reward,
+            reward: terms.total(),
             terminated,
             truncated,
-            info: env.info(),
+            info: Info {
+                reward_terms: terms,
+                ..env.info()
+            },
         })
     }
 }

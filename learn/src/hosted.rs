@@ -6,7 +6,9 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use pirate_sim::env::{EndReason, Env, EnvConfig, Environment, Info, ResetNeeded, Step};
+use pirate_sim::env::{
+    EndReason, Env, EnvConfig, Environment, Info, ResetNeeded, RewardTerms, Step,
+};
 
 use super::env::{step_as, to_action, ActionSpace, Pipes, TrainEnv};
 use super::error::{Fallible, LearnError};
@@ -43,7 +45,7 @@ struct Task {
 /// Where the host left the episode: at a switch of control, or at its end.
 enum Handover {
     /// The skill to act next changed; the rewards the host collected on the way.
-    Switch(f32),
+    Switch(RewardTerms),
     /// The episode ended under the host, with the step that ended it (rewards summed).
     Ended(Step),
 }
@@ -106,7 +108,7 @@ impl HostedSkillEnv {
     /// Lets the host act until control switches to the trained skill (`to_skill`), keeping
     /// its action as the label, or away from it (`!to_skill`); or until the episode ends.
     fn run_host(&mut self, to_skill: bool) -> Handover {
-        let mut reward = 0.0;
+        let mut terms = RewardTerms::default();
         loop {
             let command = match self.pending.take() {
                 Some(c) => c,
@@ -119,7 +121,7 @@ impl HostedSkillEnv {
                         Ok(c) => c,
                         Err(e) => {
                             tracing::warn!("host agent failed, the episode ends: {e}");
-                            return Handover::Ended(self.end_now(reward));
+                            return Handover::Ended(self.end_now(terms));
                         }
                     }
                 }
@@ -127,33 +129,36 @@ impl HostedSkillEnv {
             if (command.skill == Some(self.skill)) == to_skill {
                 self.label = command.action().to_vec();
                 self.pending = Some(command);
-                return Handover::Switch(reward);
+                return Handover::Switch(terms);
             }
             let step = match step_as(self.pipes.env_mut(), command.skill, command.action()) {
                 Ok(step) => step,
                 Err(e) => {
                     tracing::warn!("host agent could not step, the episode ends: {e}");
-                    return Handover::Ended(self.end_now(reward));
+                    return Handover::Ended(self.end_now(terms));
                 }
             };
-            reward += step.reward;
+            terms.add(&step.info.reward_terms);
             self.obs.clone_from(&step.obs);
             if step.terminated || step.truncated {
-                return Handover::Ended(Step { reward, ..step });
+                return Handover::Ended(paid(step, terms));
             }
         }
     }
 
-    /// A terminal step at the current state (the host could not go on).
-    fn end_now(&mut self, reward: f32) -> Step {
+    /// A terminal step at the current state (the host could not go on), paying `terms`.
+    fn end_now(&mut self, terms: RewardTerms) -> Step {
         self.over = true;
-        Step {
-            obs: self.obs.clone(),
-            reward,
-            terminated: true,
-            truncated: false,
-            info: self.pipes.env().info(),
-        }
+        paid(
+            Step {
+                obs: self.obs.clone(),
+                reward: 0.0,
+                terminated: true,
+                truncated: false,
+                info: self.pipes.env().info(),
+            },
+            terms,
+        )
     }
 
     /// Runs the host from a fresh task `seed` to the trained skill's first stretch, and on
@@ -253,29 +258,45 @@ impl HostedSkillEnv {
         };
         let verdict = running.judge(&s, step.info.succeeded(), c);
         let over = verdict.is_some_and(Verdict::is_terminal) || step.terminated;
-        step.reward += running.shaping(&s, over, self.gamma, c);
+        step.info.reward_terms.shaping = running.shaping(&s, over, self.gamma, c);
         let Some(verdict) = verdict else {
-            return step;
+            let terms = step.info.reward_terms;
+            return paid(step, terms);
         };
         if step.terminated && !step.info.succeeded() {
-            return step;
+            let terms = step.info.reward_terms;
+            return paid(step, terms);
         }
         step.terminated = verdict.is_terminal();
         step.truncated = !verdict.is_terminal();
         match verdict {
             Verdict::Reached => {
-                step.reward += c.bonus;
+                step.info.reward_terms.bonus = c.bonus;
                 step.info.end = Some(EndReason::Success);
             }
             Verdict::TooLong => step.info.end = Some(EndReason::StepLimit),
             lost => {
-                step.reward -= c.failure_penalty;
+                step.info.reward_terms.penalty = -c.failure_penalty;
                 step.info.end = None;
                 step.info.end_detail = Some(format!("{lost:?}"));
             }
         }
-        step
+        let terms = step.info.reward_terms;
+        paid(step, terms)
     }
+}
+
+/// `step` paying `terms`: its info's terms, and their sum as its reward.
+fn paid(mut step: Step, terms: RewardTerms) -> Step {
+    step.info.reward_terms = terms;
+    step.reward = terms.total();
+    step
+}
+
+/// The terms of two stretches of steps together.
+fn sum(mut a: RewardTerms, b: RewardTerms) -> RewardTerms {
+    a.add(&b);
+    a
 }
 
 impl Environment for HostedSkillEnv {
@@ -298,7 +319,7 @@ impl Environment for HostedSkillEnv {
 
     fn step(&mut self, values: &[f32]) -> Result<Step, ResetNeeded> {
         if self.over {
-            return Ok(self.end_now(0.0));
+            return Ok(self.end_now(RewardTerms::default()));
         }
         self.pending = None;
         let step = step_as(self.pipes.env_mut(), Some(self.skill), &to_action(values))?;
@@ -311,17 +332,20 @@ impl Environment for HostedSkillEnv {
         if step.terminated || step.truncated {
             return Ok(step);
         }
+        let mine = step.info.reward_terms;
         Ok(match self.run_host(true) {
-            Handover::Switch(more) => Step {
-                obs: self.obs.clone(),
-                reward: step.reward + more,
-                info: self.pipes.env().info(),
-                ..step
-            },
-            Handover::Ended(end) => Step {
-                reward: step.reward + end.reward,
-                ..end
-            },
+            Handover::Switch(more) => paid(
+                Step {
+                    obs: self.obs.clone(),
+                    info: self.pipes.env().info(),
+                    ..step
+                },
+                sum(mine, more),
+            ),
+            Handover::Ended(end) => {
+                let host = end.info.reward_terms;
+                paid(end, sum(mine, host))
+            }
         })
     }
 }
@@ -424,7 +448,10 @@ mod tests {
                     let a = act(&mut env);
                     let step = env.step(&a).unwrap();
                     n += 1;
+                    assert_eq!(step.reward, step.info.reward_terms.total());
                     if step.terminated || step.truncated {
+                        let bonus = step.info.reward_terms.bonus;
+                        assert_eq!(bonus, if step.info.succeeded() { 5.0 } else { 0.0 });
                         let how = match (step.info.end, step.info.end_detail) {
                             (Some(e), _) => e.to_string(),
                             (None, Some(d)) => d,

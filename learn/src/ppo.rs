@@ -78,6 +78,9 @@ pub struct UpdateStats {
     pub steps_per_s: f32,
     /// Fraction of this update's wall time spent learning (the rest is collection).
     pub learn_frac: f32,
+    /// Mean reward of the recent episodes by term, in `RewardTerms::NAMES` order (NaN
+    /// before the first ends).
+    pub mean_terms: [f32; 6],
 }
 
 /// A PPO learner and its environments.
@@ -150,6 +153,14 @@ impl Progress {
             clip_frac: parts[4],
             steps_per_s: (self.steps - steps_before) as f32 / wall,
             learn_frac: learn_s / wall,
+            mean_terms: std::array::from_fn(|k| {
+                let sum: f32 = self.recent.iter().map(|e| e.terms.values()[k]).sum();
+                if n == 0.0 {
+                    f32::NAN
+                } else {
+                    sum / n
+                }
+            }),
         }
     }
 }

@@ -8,7 +8,7 @@ use std::thread::JoinHandle;
 
 use serde::{Deserialize, Serialize};
 
-use pirate_sim::env::{ResetNeeded, Step};
+use pirate_sim::env::{ResetNeeded, RewardTerms, Step};
 
 use super::env::TrainEnv;
 use super::error::{Fallible, LearnError};
@@ -24,6 +24,9 @@ pub struct EpisodeStats {
     pub distance_m: f32,
     /// Whether the goal was reached.
     pub success: bool,
+    /// The reward summed by term.
+    #[serde(default)]
+    pub terms: RewardTerms,
 }
 
 /// One env's step as the trainer sees it.
@@ -71,6 +74,7 @@ struct Slot {
     offset: u64,
     state: SlotState,
     reward: f32,
+    terms: RewardTerms,
     obs: Vec<f32>,
 }
 
@@ -79,6 +83,7 @@ impl Slot {
         self.state.episode += 1;
         self.state.actions.clear();
         self.reward = 0.0;
+        self.terms = RewardTerms::default();
         self.obs = self.reset(self.state.episode);
         self.obs.clone()
     }
@@ -104,6 +109,7 @@ impl Slot {
         } = self.env.step(&action).unwrap_or_else(never_unreset);
         self.state.actions.push(action);
         self.reward += reward;
+        self.terms.add(&info.reward_terms);
         if !(terminated || truncated) {
             self.obs = obs.clone();
             return Stepped {
@@ -119,6 +125,7 @@ impl Slot {
             steps: self.state.actions.len() as u32,
             distance_m: info.progress_m,
             success: info.succeeded(),
+            terms: self.terms,
         };
         Stepped {
             obs: self.begin(),
@@ -132,9 +139,11 @@ impl Slot {
     fn restore(&mut self, state: SlotState) -> Vec<f32> {
         self.obs = self.reset(state.episode);
         self.reward = 0.0;
+        self.terms = RewardTerms::default();
         for a in &state.actions {
             let s = self.env.step(a).unwrap_or_else(never_unreset);
             self.reward += s.reward;
+            self.terms.add(&s.info.reward_terms);
             self.obs = s.obs;
         }
         self.state = state;
@@ -191,6 +200,7 @@ impl VecEnv {
                     actions: Vec::new(),
                 },
                 reward: 0.0,
+                terms: RewardTerms::default(),
                 obs: Vec::new(),
             };
             let handle = std::thread::Builder::new()
@@ -361,12 +371,14 @@ mod tests {
         fn step(&mut self, a: &[f32]) -> Result<Step, ResetNeeded> {
             self.sum += a[0];
             self.steps += 1;
+            let mut info = Info::default();
+            info.reward_terms.progress = a[0];
             Ok(Step {
                 obs: self.obs(),
                 reward: a[0],
                 terminated: self.steps == 2,
                 truncated: false,
-                info: Info::default(),
+                info,
             })
         }
     }
@@ -403,6 +415,8 @@ mod tests {
         for _ in 0..6 {
             envs.step(vec![vec![0.5]]);
             if let Some(s) = envs.step(vec![vec![0.25]]).pop() {
+                let episode = s.episode.unwrap();
+                assert_eq!((episode.reward, episode.terms.progress), (0.75, 0.75));
                 starts.push(s.obs);
             }
         }

@@ -11,12 +11,14 @@ pub mod end;
 pub mod environment;
 pub mod layout;
 mod poses;
+pub mod terms;
 
 pub use actuation::{Action, Actuation};
 pub use config::{EnvConfig, EnvError, RewardWeights};
 pub use end::EndReason;
 pub use environment::{ActionSpace, Environment, ResetNeeded};
 pub use layout::{Frame, StateSet, KINEMATIC_LEN};
+pub use terms::RewardTerms;
 
 use crate::robot::layout::{NUM_ACTUATORS, NUM_WHEELS};
 use crate::robot::ControlMode;
@@ -49,6 +51,8 @@ pub struct Info {
     pub end: Option<EndReason>,
     /// What went wrong, for an episode that diverged (how and where).
     pub end_detail: Option<String>,
+    /// The last step's reward split by term (zero after `reset`).
+    pub reward_terms: RewardTerms,
 }
 
 impl Info {
@@ -90,6 +94,7 @@ pub struct Env {
     max_steps: u32,
     ended: Option<EndReason>,
     end_detail: Option<String>,
+    terms: RewardTerms,
 }
 
 impl Env {
@@ -113,6 +118,7 @@ impl Env {
             max_steps,
             ended: None,
             end_detail: None,
+            terms: RewardTerms::default(),
         })
     }
 
@@ -169,6 +175,7 @@ impl Env {
         self.steps = 0;
         self.ended = None;
         self.end_detail = None;
+        self.terms = RewardTerms::default();
         let d = self.progress();
         self.d0 = d;
         self.d_prev = d;
@@ -218,15 +225,18 @@ impl Env {
         } else {
             self.progress()
         };
-        let mut reward = self.config.reward.progress * (d - self.d_prev);
+        let mut terms = RewardTerms {
+            progress: self.config.reward.progress * (d - self.d_prev),
+            ..RewardTerms::default()
+        };
         self.d_prev = d;
         let forces = readings::wheel_normal_forces(self.world_ref());
         if !diverged {
             let clamped = readings::clamp_state(&forces);
             let frac = clamped.iter().filter(|c| **c).count() as Real / 2.0;
-            reward += self.config.reward.clamping * frac;
+            terms.clamping = self.config.reward.clamping * frac;
             if self.config.reward.camera_alignment != 0.0 {
-                reward += self.config.reward.camera_alignment * self.camera_alignment();
+                terms.camera = self.config.reward.camera_alignment * self.camera_alignment();
             }
             let length = self.world_ref().network.length();
             if d >= length {
@@ -235,12 +245,16 @@ impl Env {
                 self.ended = Some(EndReason::StepLimit);
             }
         }
+        if !terms.total().is_finite() {
+            terms = RewardTerms::default();
+        }
+        self.terms = terms;
         let obs = self.observe();
         let terminated = self.ended.is_some_and(EndReason::is_terminal);
         let truncated = self.ended == Some(EndReason::StepLimit);
         Ok(Step {
             obs,
-            reward: if reward.is_finite() { reward } else { 0.0 },
+            reward: terms.total(),
             terminated,
             truncated,
             info: self.info_with(forces),
@@ -273,6 +287,7 @@ impl Env {
             clamped: readings::clamp_state(&forces),
             end: self.ended,
             end_detail: self.end_detail.clone(),
+            reward_terms: self.terms,
         }
     }
 
@@ -359,6 +374,7 @@ mod tests {
         let mut last = None;
         for _ in 0..n {
             let s = env.step(&action).unwrap();
+            assert_eq!(s.reward, s.info.reward_terms.total());
             last = Some((s.obs, s.info));
         }
         last.unwrap()

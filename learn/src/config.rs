@@ -289,9 +289,11 @@ impl TrainConfig {
     }
 
     /// Whether a checkpoint made under `other` can continue under `self`: everything but
-    /// `total_steps` and `checkpoint_every` must agree (raising `total_steps` extends a run).
+    /// `name`, `total_steps` and `checkpoint_every` must agree (raising `total_steps` extends
+    /// a run; a new name exports the same run under it).
     pub fn continues(&self, other: &TrainConfig) -> bool {
         let strip = |c: &TrainConfig| TrainConfig {
+            name: String::new(),
             total_steps: 0,
             checkpoint_every: 0,
             ..c.clone()
@@ -463,6 +465,18 @@ state_set = "kinematic"
             .unwrap_err()
             .to_string()
             .contains("`env.stretch` needs `env.within`"));
+        let base = TrainConfig::from_toml(MINIMAL).unwrap();
+        let renamed = TrainConfig {
+            name: "other".into(),
+            total_steps: base.total_steps * 2,
+            ..base.clone()
+        };
+        assert!(renamed.continues(&base));
+        let reseeded = TrainConfig {
+            seed: base.seed + 1,
+            ..base.clone()
+        };
+        assert!(!reseeded.continues(&base));
         let snapshots = std::fs::read_to_string(concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/../policies/configs/experiments/enter-turn-snapshots-visual-robot.toml"

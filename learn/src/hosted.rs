@@ -161,14 +161,19 @@ impl HostedSkillEnv {
         )
     }
 
-    /// Runs the host from a fresh task `seed` to the trained skill's first stretch, and on
-    /// past each stretch with probability `skip` (the host's own skill running it). Whether
-    /// it reached a stretch that the learner takes.
-    fn start(&mut self, seed: u64, skip: f32) -> bool {
+    /// A fresh task `seed`: the network built, the robot at its start, the host reset.
+    fn begin_task(&mut self, seed: u64) {
         self.obs = self.pipes.reset(seed).0;
         self.host.reset(seed);
         self.pending = None;
         self.over = false;
+    }
+
+    /// Runs the host from a fresh task `seed` to the trained skill's first stretch, and on
+    /// past each stretch with probability `skip` (the host's own skill running it). Whether
+    /// it reached a stretch that the learner takes.
+    fn start(&mut self, seed: u64, skip: f32) -> bool {
+        self.begin_task(seed);
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ SKIP_SALT);
         loop {
             if let Handover::Ended(_) = self.run_host(true) {
@@ -186,10 +191,7 @@ impl HostedSkillEnv {
     /// Runs the host through the whole task `seed` (its own skill taking every stretch),
     /// keeping a snapshot at each state where it hands control to the trained skill.
     fn gather(&mut self, seed: u64) -> Vec<Start> {
-        self.obs = self.pipes.reset(seed).0;
-        self.host.reset(seed);
-        self.pending = None;
-        self.over = false;
+        self.begin_task(seed);
         let mut starts = Vec::new();
         while starts.len() < MAX_STARTS {
             if let Handover::Ended(_) = self.run_host(true) {
@@ -212,7 +214,7 @@ impl HostedSkillEnv {
         if self.task.as_ref().is_none_or(|t| t.seed != seed) {
             let mut starts = Vec::new();
             for k in 0..RESET_TRIES {
-                starts = self.gather(seed.wrapping_add(k.wrapping_mul(0x1_0000_0000)));
+                starts = self.gather(retry_seed(seed, k));
                 if !starts.is_empty() {
                     break;
                 }
@@ -260,12 +262,10 @@ impl HostedSkillEnv {
         let over = verdict.is_some_and(Verdict::is_terminal) || step.terminated;
         step.info.reward_terms.shaping = running.shaping(&s, over, self.gamma, c);
         let Some(verdict) = verdict else {
-            let terms = step.info.reward_terms;
-            return paid(step, terms);
+            return settled(step);
         };
         if step.terminated && !step.info.succeeded() {
-            let terms = step.info.reward_terms;
-            return paid(step, terms);
+            return settled(step);
         }
         step.terminated = verdict.is_terminal();
         step.truncated = !verdict.is_terminal();
@@ -281,8 +281,7 @@ impl HostedSkillEnv {
                 step.info.end_detail = Some(format!("{lost:?}"));
             }
         }
-        let terms = step.info.reward_terms;
-        paid(step, terms)
+        settled(step)
     }
 }
 
@@ -293,10 +292,15 @@ fn paid(mut step: Step, terms: RewardTerms) -> Step {
     step
 }
 
-/// The terms of two stretches of steps together.
-fn sum(mut a: RewardTerms, b: RewardTerms) -> RewardTerms {
-    a.add(&b);
-    a
+/// `step` paying the terms its info holds.
+fn settled(step: Step) -> Step {
+    let terms = step.info.reward_terms;
+    paid(step, terms)
+}
+
+/// The seed of try `k` at reaching the skill from task `seed` (try 0 is the task itself).
+fn retry_seed(seed: u64, k: u64) -> u64 {
+    seed.wrapping_add(k.wrapping_mul(0x1_0000_0000))
 }
 
 impl Environment for HostedSkillEnv {
@@ -340,11 +344,11 @@ impl Environment for HostedSkillEnv {
                     info: self.pipes.env().info(),
                     ..step
                 },
-                sum(mine, more),
+                mine + more,
             ),
             Handover::Ended(end) => {
                 let host = end.info.reward_terms;
-                paid(end, sum(mine, host))
+                paid(end, mine + host)
             }
         })
     }
@@ -378,8 +382,7 @@ impl TrainEnv for HostedSkillEnv {
             self.start_from_snapshot(seed, part)
         } else {
             let skip = self.stretch.as_ref().map_or(0.0, |c| c.skip);
-            (0..RESET_TRIES)
-                .any(|k| self.start(seed.wrapping_add(k.wrapping_mul(0x1_0000_0000)), skip))
+            (0..RESET_TRIES).any(|k| self.start(retry_seed(seed, k), skip))
         };
         if reached {
             self.begin_stretch();

@@ -132,7 +132,7 @@ impl Progress {
     ) -> UpdateStats {
         let wall = started.elapsed().as_secs_f32();
         let n = self.recent.len() as f32;
-        let mean = |f: fn(&EpisodeStats) -> f32| {
+        let mean = |f: &dyn Fn(&EpisodeStats) -> f32| {
             if n == 0.0 {
                 f32::NAN
             } else {
@@ -143,9 +143,9 @@ impl Progress {
             update: self.updates,
             steps: self.steps,
             episodes: self.episodes,
-            mean_reward: mean(|e| e.reward),
-            mean_distance_m: mean(|e| e.distance_m),
-            success_rate: mean(|e| f32::from(u8::from(e.success))),
+            mean_reward: mean(&|e| e.reward),
+            mean_distance_m: mean(&|e| e.distance_m),
+            success_rate: mean(&|e| f32::from(u8::from(e.success))),
             policy_loss: parts[0],
             value_loss: parts[1],
             entropy: parts[2],
@@ -153,14 +153,7 @@ impl Progress {
             clip_frac: parts[4],
             steps_per_s: (self.steps - steps_before) as f32 / wall,
             learn_frac: learn_s / wall,
-            mean_terms: std::array::from_fn(|k| {
-                let sum: f32 = self.recent.iter().map(|e| e.terms.values()[k]).sum();
-                if n == 0.0 {
-                    f32::NAN
-                } else {
-                    sum / n
-                }
-            }),
+            mean_terms: std::array::from_fn(|k| mean(&|e| e.terms.values()[k])),
         }
     }
 }

@@ -3,6 +3,7 @@
 
 use rapier3d::math::Real;
 use serde::{Deserialize, Serialize};
+use std::ops::Add;
 
 /// A reward split by term. The environment fills the first three; a training wrapper adds the
 /// others (a skill stretch's shaping, goal bonus and failure penalty).
@@ -54,5 +55,15 @@ impl RewardTerms {
         self.shaping += other.shaping;
         self.bonus += other.bonus;
         self.penalty += other.penalty;
+    }
+}
+
+/// Two rewards' terms together.
+impl Add for RewardTerms {
+    type Output = RewardTerms;
+
+    fn add(mut self, other: RewardTerms) -> RewardTerms {
+        RewardTerms::add(&mut self, &other);
+        self
     }
 }

@@ -133,11 +133,7 @@ impl Learner {
 
     /// Normalised rows, concatenated.
     pub fn normalised(&self, rows: &[Vec<f32>]) -> Vec<f32> {
-        let mut out = Vec::with_capacity(rows.len() * self.net.obs_len);
-        for r in rows {
-            self.norm.apply(r, &mut out);
-        }
-        out
+        self.norm.apply_rows(rows)
     }
 
     fn tensor(data: Vec<f32>, rows: usize) -> Fallible<Tensor> {

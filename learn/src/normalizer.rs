@@ -65,10 +65,23 @@ impl Normalizer {
 
     /// `clip((x − mean) / std)`, component by component, into `out`.
     pub fn apply(&self, x: &[f32], out: &mut Vec<f32>) {
+        self.scale(x, &self.mean_f32(), &self.inv_std(), out);
+    }
+
+    /// [`Normalizer::apply`] of each row, concatenated (the statistics converted once).
+    pub fn apply_rows(&self, rows: &[Vec<f32>]) -> Vec<f32> {
         let (mean, inv) = (self.mean_f32(), self.inv_std());
+        let mut out = Vec::with_capacity(rows.len() * mean.len());
+        for x in rows {
+            self.scale(x, &mean, &inv, &mut out);
+        }
+        out
+    }
+
+    fn scale(&self, x: &[f32], mean: &[f32], inv: &[f32], out: &mut Vec<f32>) {
         out.extend(
             x.iter()
-                .zip(mean.iter().zip(&inv))
+                .zip(mean.iter().zip(inv))
                 .map(|(x, (m, s))| ((x - m) * s).clamp(-self.clip, self.clip)),
         );
     }
@@ -91,6 +104,10 @@ mod tests {
         n.apply(&[49.5, 1000.0], &mut out);
         assert!(out[0].abs() < 1e-3);
         assert_eq!(out[1], 10.0, "clipped");
+        assert_eq!(
+            n.apply_rows(&[vec![49.5, 1000.0], vec![49.5, 1000.0]]),
+            [out.clone(), out.clone()].concat()
+        );
         out.clear();
         n.apply(&[49.5, 5.1], &mut out);
         assert!(

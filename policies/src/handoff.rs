@@ -115,10 +115,18 @@ impl Thresholds {
         s.tail_s > b.s_end + self.tail_clear
     }
 
-    /// Whether the robot, at a climbing bend `b`, needs an Enter Turn to line it up.
+    /// Whether the robot, at a climbing bend `b`, needs an Enter Turn to line it up. An
+    /// alignment under way goes on while the nose creeps up to [`RULE_SLACK`] into the
+    /// bend: without that the master flips between Enter Turn and Clamp Drive on every
+    /// millimetre the nose jitters across the bend's start, and neither V holds.
     fn needs_climb_alignment(&self, s: &Sensed, b: &Bend) -> bool {
-        let slack = if self.aligning { CLIMB_SLACK } else { 0.0 };
-        let near = s.nose_s >= b.s_start - self.enter_before - slack && s.nose_s < b.s_start;
+        let (behind, into) = if self.aligning {
+            (CLIMB_SLACK, RULE_SLACK)
+        } else {
+            (0.0, 0.0)
+        };
+        let near =
+            s.nose_s >= b.s_start - self.enter_before - behind && s.nose_s < b.s_start + into;
         let misaligned = if self.aligning {
             !climb_aligned(s)
         } else {
@@ -225,6 +233,40 @@ mod tests {
         assert!(!goal(Skill::ExitTurn, 1.60));
         assert!(goal(Skill::ExitTurn, 1.94));
         assert_eq!(focus(&robot_at(1.94)), None, "the bend is behind the tail");
+    }
+
+    #[test]
+    fn an_alignment_for_a_climbing_bend_holds_while_the_nose_jitters_across_its_start() {
+        let climbing = Bend {
+            climbing: true,
+            ..Bend::level(0, 1.0, 1.3, Vector::Y)
+        };
+        let at = |nose: Real| Sensed {
+            front_roll_error: Some(2.4),
+            ..Sensed::straight_at(nose, vec![climbing])
+        };
+        assert_eq!(
+            rule(&at(0.97)),
+            Skill::EnterTurn,
+            "misaligned, near the bend"
+        );
+        assert_eq!(
+            rule(&at(1.001)),
+            Skill::ClampDrive,
+            "a fresh look: past its start"
+        );
+        for nose in [0.999, 1.001, 1.02] {
+            assert_eq!(
+                rule_after(&at(nose), Some(Skill::EnterTurn)),
+                Skill::EnterTurn,
+                "nose at {nose} m"
+            );
+        }
+        assert_eq!(
+            rule_after(&at(1.06), Some(Skill::EnterTurn)),
+            Skill::ClampDrive,
+            "well into the bend"
+        );
     }
 
     #[test]

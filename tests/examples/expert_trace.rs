@@ -1,20 +1,23 @@
-//! A step-by-step trace of the scripted expert on one episode, to see why a seed fails.
+//! A step-by-step trace of an agent (the scripted expert unless named) on one episode, to
+//! see why a seed fails.
 //!
-//! `cargo run --release -p pirate-tests --example expert_trace SCENARIO SEED [EVERY]` prints,
+//! `cargo run --release -p pirate-tests --example expert_trace SCENARIO SEED [EVERY] [AGENT]`
+//! (AGENT: a registry name, e.g. a learned skill under the scripted master) prints,
 //! every EVERY control steps (default 10) and whenever the skill or phase changes: the step,
 //! the skill and its phase, the nose's and tail's arclength relative to the focused bend,
 //! the joint angles (degrees), which wheels press on the wall and the front roll error. Run
 //! it on development seeds (0–99) only.
 
-use pirate_policies::policy::{Context, Policy};
-use pirate_policies::scripted::{self, sensing};
+use pirate_policies::policy::Context;
+use pirate_policies::registry::Registry;
+use pirate_policies::scripted::sensing;
 use pirate_sim::env::{Env, EnvConfig};
 use pirate_sim::scenario::{bundled, Scenario};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let [name, seed, rest @ ..] = args.as_slice() else {
-        eprintln!("usage: expert_trace SCENARIO SEED [EVERY]");
+        eprintln!("usage: expert_trace SCENARIO SEED [EVERY] [AGENT]");
         std::process::exit(2);
     };
     let seed: u64 = seed.parse().expect("SEED is an integer");
@@ -25,9 +28,15 @@ fn main() {
         .into_iter()
         .find(|s| &s.name == name)
         .unwrap_or_else(|| Scenario::load(name).expect("a bundled name or a scenario file"));
-    let mut env = Env::new(scenario, EnvConfig::default()).expect("the scenario builds");
+    let agent = rest.get(1).map_or("scripted", String::as_str);
+    let registry = Registry::bundled();
+    let config = registry
+        .info(agent)
+        .expect("a registered agent")
+        .env_config(EnvConfig::default());
+    let mut env = Env::new(scenario, config).expect("the scenario builds");
     let (mut obs, mut info) = env.reset(seed);
-    let mut policy = scripted::agent();
+    let mut policy = registry.agent(agent).expect("the agent loads");
     policy.reset(seed);
     {
         let w = env.world().expect("reset");

@@ -5,8 +5,9 @@
 //! For the bend the rules work on (their *focus*): Clamp Drive's goal is the nose wheel
 //! [`ENTER_BEFORE_M`] from the bend, where Enter Turn takes over; Enter Turn's goal is M3
 //! [`FRONT_CLEAR_M`] past the bend's end (the front V through), where Exit Turn takes over;
-//! Exit Turn's goal is the tail wheel [`TAIL_CLEAR_M`] past it, where the focus moves to the
-//! next bend and Clamp Drive takes over. A climbing bend (out of a vertical section) is taken
+//! Exit Turn's goal is the tail wheel [`TAIL_CLEAR_M`] past it with the rear V in its clamp
+//! shape (or, if the rear V does not get there, [`EXIT_SETTLE_M`] further on), where the
+//! focus moves to the next bend and Clamp Drive takes over. A climbing bend (out of a vertical section) is taken
 //! by Clamp Drive, after an Enter Turn that lines the robot up apex inward if it is far off;
 //! that Enter Turn's goal is being lined up. All of it reads privileged state ([`Sensed`]).
 
@@ -20,6 +21,10 @@ pub const ENTER_BEFORE_M: Real = 0.05;
 pub const FRONT_CLEAR_M: Real = 0.05;
 /// The turn is over when the tail wheel is this far past the bend's end (m).
 pub const TAIL_CLEAR_M: Real = 0.08;
+/// How much further (m) an Exit Turn goes on past [`TAIL_CLEAR_M`] while its rear V is not
+/// yet in its clamp shape ([`Sensed::rear_in_clamp_shape`]): the skill after it opens the
+/// front V and relies on the rear one to hold the robot.
+pub const EXIT_SETTLE_M: Real = 0.15;
 
 /// Slack (m) by which the robot may slip back across a rule's threshold before the running
 /// skill gives way: without it a few millimetres of slip while a V re-clamps flip the
@@ -58,6 +63,8 @@ struct Thresholds {
     /// How close the nose must be to the next bend for the focus to move on to it.
     focus_before: Real,
     aligning: bool,
+    /// Whether an Exit Turn whose tail is through goes on until its rear V is set.
+    settling: bool,
 }
 
 const THRESHOLDS: Thresholds = Thresholds {
@@ -66,6 +73,7 @@ const THRESHOLDS: Thresholds = Thresholds {
     tail_clear: TAIL_CLEAR_M,
     focus_before: ENTER_BEFORE_M,
     aligning: false,
+    settling: false,
 };
 
 impl Thresholds {
@@ -83,7 +91,10 @@ impl Thresholds {
                 t.focus_before += RULE_SLACK;
                 t.aligning = true;
             }
-            Skill::ExitTurn => t.front_clear -= RULE_SLACK,
+            Skill::ExitTurn => {
+                t.front_clear -= RULE_SLACK;
+                t.settling = true;
+            }
         }
         t
     }
@@ -110,9 +121,25 @@ impl Thresholds {
         s.module_s[2] > b.s_end + self.front_clear
     }
 
-    /// Exit Turn's goal: the tail through the bend.
+    /// The tail through the bend.
     fn tail_through(&self, s: &Sensed, b: &Bend) -> bool {
         s.tail_s > b.s_end + self.tail_clear
+    }
+
+    /// Exit Turn's goal: the tail through the bend with the rear V in its clamp shape, or
+    /// the tail [`EXIT_SETTLE_M`] further on.
+    fn exited(&self, s: &Sensed, b: &Bend) -> bool {
+        self.tail_through(s, b)
+            && (s.rear_in_clamp_shape() || s.tail_s > b.s_end + self.tail_clear + EXIT_SETTLE_M)
+    }
+
+    /// Whether a running Exit Turn still has to set its rear V: the tail is through a bend
+    /// but that bend is not yet [`Thresholds::exited`].
+    fn settling(&self, s: &Sensed) -> bool {
+        self.settling
+            && s.bends
+                .iter()
+                .any(|b| self.tail_through(s, b) && !self.exited(s, b))
     }
 
     /// Whether the robot, at a climbing bend `b`, needs an Enter Turn to line it up. An
@@ -138,6 +165,9 @@ impl Thresholds {
 
     /// The skill these thresholds call for.
     fn rule(&self, s: &Sensed) -> Skill {
+        if self.settling(s) {
+            return Skill::ExitTurn;
+        }
         let Some(b) = self.focus(s) else {
             return Skill::ClampDrive;
         };
@@ -166,7 +196,8 @@ pub fn rule(s: &Sensed) -> Skill {
     THRESHOLDS.rule(s)
 }
 
-/// The rules with hysteresis: `running` goes on while the loosened rules still call for it.
+/// The rules with hysteresis: `running` goes on while the loosened rules still call for it
+/// (and a running Exit Turn until its rear V is set, see [`EXIT_SETTLE_M`]).
 pub fn rule_after(s: &Sensed, running: Option<Skill>) -> Skill {
     match running {
         Some(skill) if Thresholds::favouring(skill).rule(s) == skill => skill,
@@ -182,7 +213,7 @@ pub fn focus(s: &Sensed) -> Option<Bend> {
 /// Whether `skill`, started with the rules' focus on `bend`, has done its part: Clamp Drive
 /// has brought the nose to the bend (or, at a climbing bend, the tail through it), Enter
 /// Turn the front V through it (or, at a climbing bend, the robot lined up), Exit Turn the
-/// tail through it. A skill episode of the learning work ends here with success.
+/// tail through it with the rear V set. A skill episode of the learning work ends here with success.
 pub fn goal_reached(skill: Skill, s: &Sensed, bend: &Bend) -> bool {
     let t = THRESHOLDS;
     match skill {
@@ -190,7 +221,7 @@ pub fn goal_reached(skill: Skill, s: &Sensed, bend: &Bend) -> bool {
         Skill::ClampDrive => t.at_bend(s, bend),
         Skill::EnterTurn if bend.climbing => climb_aligned(s),
         Skill::EnterTurn => t.front_through(s, bend),
-        Skill::ExitTurn => t.tail_through(s, bend),
+        Skill::ExitTurn => t.exited(s, bend),
     }
 }
 
@@ -267,6 +298,37 @@ mod tests {
             Skill::ClampDrive,
             "well into the bend"
         );
+    }
+
+    #[test]
+    fn an_exit_turn_goes_on_until_its_rear_v_is_in_its_clamp_shape() {
+        let bend = robot_at(0.0).bends[0];
+        let folded = |nose: Real| Sensed {
+            joints: [0.9, 0.5, -0.5, -1.15, -1.65, 0.0],
+            ..robot_at(nose)
+        };
+        let exit = Some(Skill::ExitTurn);
+        assert!(folded(1.94).clamped.iter().any(|c| *c), "a V presses");
+        assert!(!folded(1.94).rear_in_clamp_shape());
+        assert!(robot_at(1.94).rear_in_clamp_shape());
+        assert!(!goal_reached(Skill::ExitTurn, &folded(1.94), &bend));
+        assert_eq!(rule_after(&folded(1.94), exit), Skill::ExitTurn);
+        assert_eq!(
+            rule(&folded(1.94)),
+            Skill::ClampDrive,
+            "a fresh look moves on"
+        );
+        assert_eq!(rule_after(&robot_at(1.94), exit), Skill::ClampDrive);
+        assert!(
+            goal_reached(Skill::ExitTurn, &folded(2.1), &bend),
+            "settled or not"
+        );
+        assert_eq!(rule_after(&folded(2.1), exit), Skill::ClampDrive);
+        let mirrored = Sensed {
+            joints: [0.9, 0.5, 0.0, -0.5, -0.9, 0.0],
+            ..robot_at(1.94)
+        };
+        assert!(mirrored.rear_in_clamp_shape(), "a V bent to the other side");
     }
 
     #[test]

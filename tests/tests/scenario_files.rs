@@ -92,6 +92,29 @@ fn static_scenarios_ignore_the_seed() {
 }
 
 #[test]
+fn the_long_lead_skill_networks_start_the_robot_on_straight_pipe_before_the_first_bend() {
+    let short = scenario::find("skill-stretches").unwrap();
+    let long = scenario::find("skill-stretches-long-lead").unwrap();
+    let first_bend = |sc: &Scenario, seed| {
+        let net = sc.network(seed);
+        let start = sc.start_arclength(&net, seed);
+        let (_, bend) = net.bends().next().expect("a bend");
+        bend.s_start - start
+    };
+    for seed in 0..SEEDS {
+        let room = first_bend(&long, seed);
+        assert!(
+            room > 0.05,
+            "seed {seed}: the nose is {room} m before the bend"
+        );
+    }
+    assert!(
+        (0..SEEDS).any(|seed| first_bend(&short, seed) < 0.0),
+        "the short lead-in starts some robots inside the first bend"
+    );
+}
+
+#[test]
 fn skill_scenarios_start_where_the_skill_begins() {
     let enter = scenario::find("skill-enter-turn").unwrap();
     let exit = scenario::find("skill-exit-turn").unwrap();

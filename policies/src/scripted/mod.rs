@@ -188,6 +188,7 @@ fn world<'a>(ctx: &Context<'a>) -> Result<&'a World, PolicyError> {
 struct Joints<'a> {
     p: &'a RobotParams,
     diameter: Real,
+    clamp: (Real, Real),
 }
 
 impl<'a> Joints<'a> {
@@ -195,6 +196,7 @@ impl<'a> Joints<'a> {
         Self {
             p: &world.robot.params,
             diameter: world.network.diameter,
+            clamp: sensing::clamp_angles(world),
         }
     }
 
@@ -221,7 +223,7 @@ impl<'a> Joints<'a> {
 
     /// Straight-pipe clamp angles (outer, inner) of this pipe's diameter.
     fn clamp(&self) -> (Real, Real) {
-        self.p.clamp_angles(self.diameter).unwrap_or((0.9, 0.5))
+        self.clamp
     }
 
     /// J4 while the rear V clamps and drives through a bend: [`EXIT_J4_EXTRA`] past its
@@ -279,6 +281,7 @@ mod tests {
             speeds,
             clamped: [false; 2],
             pressed: [true, true, false, false, true, true],
+            clamp_angles: (0.9, 0.5),
             bends: Vec::new(),
             front_roll_error: None,
         }

@@ -79,6 +79,8 @@ pub struct Sensed {
     pub clamped: [bool; 2],
     /// Whether each wheel w1..w6 presses on the wall.
     pub pressed: [bool; 6],
+    /// The straight-pipe clamp angles (outer, inner) of the network's diameter (rad).
+    pub clamp_angles: (Real, Real),
     /// The bends of the network.
     pub bends: Vec<Bend>,
     /// Roll of the front half's bending plane away from `bend`'s plane with the apex on the
@@ -101,6 +103,7 @@ pub fn sense(world: &World) -> Sensed {
     let clamped = readings::clamp_state(&forces);
     let pressed = forces.map(|f| f > readings::CONTACT_THRESHOLD_N);
     let bends = bends(net);
+    let clamp_angles = clamp_angles(world);
     let front_roll_error = bends
         .iter()
         .find(|b| b.s_end > module_s[2])
@@ -113,9 +116,22 @@ pub fn sense(world: &World) -> Sensed {
         speeds,
         clamped,
         pressed,
+        clamp_angles,
         bends,
         front_roll_error,
     }
+}
+
+/// Clamp angles assumed where the robot's geometry cannot clamp the pipe at all (rad).
+const FALLBACK_CLAMP: (Real, Real) = (0.9, 0.5);
+
+/// The straight-pipe clamp angles (outer, inner) of `world`'s pipe diameter (rad).
+pub fn clamp_angles(world: &World) -> (Real, Real) {
+    world
+        .robot
+        .params
+        .clamp_angles(world.network.diameter)
+        .unwrap_or(FALLBACK_CLAMP)
 }
 
 /// Signed angle (about M3's long axis) that turns the front half's apex direction (M3's z)
@@ -137,6 +153,10 @@ pub fn roll_error(world: &World, bend: &Bend) -> Real {
 pub const STOPPED_BELOW: Real = 0.05;
 /// How far short of its clamp angle (rad) a V's outer joint may stop and the V still grip.
 pub const GRIP_TOLERANCE: Real = 0.15;
+/// How far (rad) the rear V's joints may be from their straight-pipe clamp angles for it to
+/// be in its clamp shape: a V folded much further presses its wheels on the wall at an angle
+/// and does not hold the robot in vertical pipe.
+pub const SHAPE_TOLERANCE: Real = 0.3;
 
 impl Sensed {
     /// Whether the front (`v` = 0) or rear (1) V grips the wall: all three wheels press, or its
@@ -151,18 +171,30 @@ impl Sensed {
         self.clamped[v] || (self.pressed[outer_wheel] && self.pressed[apex_wheel] && closed)
     }
 
+    /// Whether the rear V holds the robot for the next skill: its outer and apex wheels (w6,
+    /// w5) press and J4, J5 bend to the same side within [`SHAPE_TOLERANCE`] of the pipe's
+    /// clamp angles.
+    pub fn rear_in_clamp_shape(&self) -> bool {
+        let (outer, inner) = self.clamp_angles;
+        let (q4, q5) = (self.joints[3], self.joints[4]);
+        let near = |q: Real, want: Real| (q.abs() - want).abs() < SHAPE_TOLERANCE;
+        self.pressed[4] && self.pressed[5] && q4 * q5 > 0.0 && near(q5, outer) && near(q4, inner)
+    }
+
     /// The robot lying straight along the centerline of a network with `bends`, its nose at
-    /// arclength `nose` (m), both Vs clamped and every wheel pressing: a reference state for
-    /// checking rules and judges without a simulation.
+    /// arclength `nose` (m), both Vs clamped at [`FALLBACK_CLAMP`] and every wheel pressing:
+    /// a reference state for checking rules and judges without a simulation.
     pub fn straight_at(nose: Real, bends: Vec<Bend>) -> Self {
+        let (outer, inner) = FALLBACK_CLAMP;
         Self {
             module_s: std::array::from_fn(|i| nose - 0.04 - 0.094 * i as Real),
             nose_s: nose,
             tail_s: nose - 0.55,
-            joints: [0.0; 6],
+            joints: [outer, inner, 0.0, inner, outer, 0.0],
             speeds: [0.0; 6],
             clamped: [true; 2],
             pressed: [true; 6],
+            clamp_angles: FALLBACK_CLAMP,
             bends,
             front_roll_error: Some(0.0),
         }

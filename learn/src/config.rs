@@ -154,6 +154,11 @@ pub struct EnvSection {
     /// Weight of the camera-alignment auxiliary reward.
     #[serde(default)]
     pub camera_alignment_weight: f32,
+    /// Regime `master`: reward subtracted at every decision (the `penalty` term), so that a
+    /// choice the skill ends at once, its goal already reached, is not nearly free and a
+    /// deterministic master does not repeat it until the step limit.
+    #[serde(default)]
+    pub decision_cost: f32,
     /// First episode seed; episode `k` of env `i` uses a seed derived from it, the run seed,
     /// `i` and `k` (training seeds, from `pirate_sim::scenario::seeds::TRAINING_FROM` up).
     #[serde(default)]
@@ -304,7 +309,7 @@ impl TrainConfig {
     /// Checks values that TOML types cannot; names the first bad field.
     pub fn validate(&self) -> Fallible<()> {
         let p = &self.ppo;
-        let checks: [(bool, &str); 13] = [
+        let checks: [(bool, &str); 15] = [
             (!self.name.is_empty(), "`name` is empty"),
             (self.total_steps > 0, "`total_steps` must be positive"),
             (self.num_envs > 0, "`num_envs` must be positive"),
@@ -331,6 +336,14 @@ impl TrainConfig {
             (
                 p.target_kl.is_none_or(|k| k > 0.0 && k.is_finite()),
                 "`ppo.target_kl` must be positive",
+            ),
+            (
+                self.env.decision_cost >= 0.0 && self.env.decision_cost.is_finite(),
+                "`env.decision_cost` must be non-negative",
+            ),
+            (
+                self.env.decision_cost == 0.0 || self.regime == Regime::Master,
+                "`env.decision_cost` is for regime `master`",
             ),
             (
                 self.net.trunk > 0 && self.net.branch.iter().all(|w| *w > 0),
@@ -455,6 +468,11 @@ state_set = "kinematic"
             .unwrap_err()
             .to_string()
             .contains("regimes `skill` and `master`"));
+        let cost = MINIMAL.replace("[env]", "[env]\ndecision_cost = 0.1");
+        assert!(TrainConfig::from_toml(&cost)
+            .unwrap_err()
+            .to_string()
+            .contains("for regime `master`"));
         let within = MINIMAL.replace("[env]", "[env]\nwithin_skills_from = \"x\"");
         assert!(TrainConfig::from_toml(&within)
             .unwrap_err()

@@ -206,13 +206,14 @@ impl TrainEnv for PipeEnv {
 }
 
 /// A master's decision process: each step picks a skill, which runs up to [`OPTION_STEPS`]
-/// control steps (or until it says it is done); the reward is the sum over those steps.
-/// Optionally an expert master labels each decision.
+/// control steps (or until it says it is done); the reward is the sum over those steps less
+/// a cost per decision. Optionally an expert master labels each decision.
 pub struct MasterEnv {
     pipes: Pipes,
     skills: SkillSet,
     obs: Vec<f32>,
     expert: Option<Box<dyn Master>>,
+    decision_cost: f32,
 }
 
 impl MasterEnv {
@@ -223,7 +224,14 @@ impl MasterEnv {
             skills,
             obs: Vec::new(),
             expert: None,
+            decision_cost: 0.0,
         })
+    }
+
+    /// The same env with `cost` subtracted from every decision's reward (the `penalty` term).
+    pub fn with_decision_cost(mut self, cost: f32) -> Self {
+        self.decision_cost = cost;
+        self
     }
 
     /// The same env with `expert` answering [`TrainEnv::expert_action`] with its choice.
@@ -269,7 +277,10 @@ impl Environment for MasterEnv {
             obs: &self.obs,
             env,
         });
-        let mut terms = RewardTerms::default();
+        let mut terms = RewardTerms {
+            penalty: -self.decision_cost,
+            ..RewardTerms::default()
+        };
         let (mut terminated, mut truncated) = (false, false);
         for n in 0..OPTION_STEPS {
             let ctx = Context {
@@ -358,3 +369,34 @@ impl Environment for SimulEnv {
 }
 
 impl TrainEnv for SimulEnv {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::frozen_skills;
+
+    #[test]
+    fn every_decision_of_a_master_pays_its_cost() {
+        let master = |cost| {
+            MasterEnv::new(
+                &["straight-2m".to_string()],
+                &EnvConfig::default(),
+                frozen_skills("scripted").unwrap(),
+            )
+            .unwrap()
+            .with_decision_cost(cost)
+        };
+        let clamp_drive = [Skill::ClampDrive.index() as f32];
+        let (mut free, mut costly) = (master(0.0), master(0.5));
+        free.reset(7);
+        costly.reset(7);
+        for _ in 0..3 {
+            let a = free.step(&clamp_drive).unwrap();
+            let b = costly.step(&clamp_drive).unwrap();
+            assert!(a.info.reward_terms.progress > 0.0, "Clamp Drive drives");
+            assert_eq!(a.info.reward_terms.progress, b.info.reward_terms.progress);
+            assert_eq!(b.info.reward_terms.penalty, -0.5);
+            assert!((a.reward - 0.5 - b.reward).abs() < 1e-5);
+        }
+    }
+}

@@ -108,7 +108,8 @@ pub fn build_envs(config: &TrainConfig) -> Fallible<Vec<Box<dyn TrainEnv>>> {
                 }
                 Regime::Master => {
                     let from = config.skills_from.as_deref().unwrap_or("scripted");
-                    let master = MasterEnv::new(&config.env.scenarios, &env, frozen_skills(from)?)?;
+                    let master = MasterEnv::new(&config.env.scenarios, &env, frozen_skills(from)?)?
+                        .with_decision_cost(config.env.decision_cost);
                     if expert {
                         Box::new(master.with_expert(Box::new(ScriptedMaster::default())))
                     } else {

@@ -5,8 +5,8 @@
 //! For the bend the rules work on (their *focus*): Clamp Drive's goal is the nose wheel
 //! [`ENTER_BEFORE_M`] from the bend, where Enter Turn takes over; Enter Turn's goal is M3
 //! [`FRONT_CLEAR_M`] past the bend's end (the front V through), where Exit Turn takes over;
-//! Exit Turn's goal is the tail wheel [`TAIL_CLEAR_M`] past it with the rear V in its clamp
-//! shape (or, if the rear V does not get there, [`EXIT_SETTLE_M`] further on), where the
+//! Exit Turn's goal is the tail wheel [`TAIL_CLEAR_M`] past it with the rear V set
+//! ([`Sensed::rear_set`]; if it does not get there, [`EXIT_SETTLE_M`] further on), where the
 //! focus moves to the next bend and Clamp Drive takes over. A climbing bend (out of a vertical section) is taken
 //! by Clamp Drive, after an Enter Turn that lines the robot up apex inward if it is far off;
 //! that Enter Turn's goal is being lined up. All of it reads privileged state ([`Sensed`]).
@@ -22,8 +22,8 @@ pub const FRONT_CLEAR_M: Real = 0.05;
 /// The turn is over when the tail wheel is this far past the bend's end (m).
 pub const TAIL_CLEAR_M: Real = 0.08;
 /// How much further (m) an Exit Turn goes on past [`TAIL_CLEAR_M`] while its rear V is not
-/// yet in its clamp shape ([`Sensed::rear_in_clamp_shape`]): the skill after it opens the
-/// front V and relies on the rear one to hold the robot.
+/// yet set ([`Sensed::rear_set`]): the skill after it opens the front V and relies on the
+/// rear one to hold the robot.
 pub const EXIT_SETTLE_M: Real = 0.15;
 
 /// Slack (m) by which the robot may slip back across a rule's threshold before the running
@@ -126,11 +126,11 @@ impl Thresholds {
         s.tail_s > b.s_end + self.tail_clear
     }
 
-    /// Exit Turn's goal: the tail through the bend with the rear V in its clamp shape, or
-    /// the tail [`EXIT_SETTLE_M`] further on.
+    /// Exit Turn's goal: the tail through the bend with the rear V set, or the tail
+    /// [`EXIT_SETTLE_M`] further on.
     fn exited(&self, s: &Sensed, b: &Bend) -> bool {
         self.tail_through(s, b)
-            && (s.rear_in_clamp_shape() || s.tail_s > b.s_end + self.tail_clear + EXIT_SETTLE_M)
+            && (s.rear_set() || s.tail_s > b.s_end + self.tail_clear + EXIT_SETTLE_M)
     }
 
     /// Whether a running Exit Turn still has to set its rear V: the tail is through a bend
@@ -301,16 +301,21 @@ mod tests {
     }
 
     #[test]
-    fn an_exit_turn_goes_on_until_its_rear_v_is_in_its_clamp_shape() {
+    fn an_exit_turn_goes_on_until_its_rear_v_is_set() {
         let bend = robot_at(0.0).bends[0];
-        let folded = |nose: Real| Sensed {
-            joints: [0.9, 0.5, -0.5, -1.15, -1.65, 0.0],
-            ..robot_at(nose)
+        let folded = |nose: Real| {
+            let mut s = Sensed {
+                joints: [0.9, 0.5, -0.5, -1.15, -1.65, 0.0],
+                clamped: [true, false],
+                ..robot_at(nose)
+            };
+            s.pressed[3] = false;
+            s
         };
         let exit = Some(Skill::ExitTurn);
         assert!(folded(1.94).clamped.iter().any(|c| *c), "a V presses");
-        assert!(!folded(1.94).rear_in_clamp_shape());
-        assert!(robot_at(1.94).rear_in_clamp_shape());
+        assert!(!folded(1.94).rear_set());
+        assert!(robot_at(1.94).rear_set());
         assert!(!goal_reached(Skill::ExitTurn, &folded(1.94), &bend));
         assert_eq!(rule_after(&folded(1.94), exit), Skill::ExitTurn);
         assert_eq!(
@@ -326,9 +331,21 @@ mod tests {
         assert_eq!(rule_after(&folded(2.1), exit), Skill::ClampDrive);
         let mirrored = Sensed {
             joints: [0.9, 0.5, 0.0, -0.5, -0.9, 0.0],
-            ..robot_at(1.94)
+            ..folded(1.94)
         };
-        assert!(mirrored.rear_in_clamp_shape(), "a V bent to the other side");
+        assert!(
+            mirrored.rear_set(),
+            "a V in its clamp shape, bent to the other side"
+        );
+        let all_wheels = Sensed {
+            pressed: [true; 6],
+            clamped: [true; 2],
+            ..folded(1.94)
+        };
+        assert!(
+            all_wheels.rear_set(),
+            "all three wheels on the wall, however folded"
+        );
     }
 
     #[test]

@@ -153,9 +153,9 @@ pub fn roll_error(world: &World, bend: &Bend) -> Real {
 pub const STOPPED_BELOW: Real = 0.05;
 /// How far short of its clamp angle (rad) a V's outer joint may stop and the V still grip.
 pub const GRIP_TOLERANCE: Real = 0.15;
-/// How far (rad) the rear V's joints may be from their straight-pipe clamp angles for it to
-/// be in its clamp shape: a V folded much further presses its wheels on the wall at an angle
-/// and does not hold the robot in vertical pipe.
+/// How far (rad) the rear V's joints may be from their straight-pipe clamp angles for a V
+/// whose middle wheel hangs free to count as set: a V folded much further presses its outer
+/// and apex wheels on the wall at an angle and does not hold the robot in vertical pipe.
 pub const SHAPE_TOLERANCE: Real = 0.3;
 
 impl Sensed {
@@ -171,14 +171,16 @@ impl Sensed {
         self.clamped[v] || (self.pressed[outer_wheel] && self.pressed[apex_wheel] && closed)
     }
 
-    /// Whether the rear V holds the robot for the next skill: its outer and apex wheels (w6,
-    /// w5) press and J4, J5 bend to the same side within [`SHAPE_TOLERANCE`] of the pipe's
+    /// Whether the rear V holds the robot for the next skill: all three of its wheels press,
+    /// or (its middle wheel hanging free, as in vertical pipe) its outer and apex wheels (w6,
+    /// w5) press with J4, J5 bent to the same side within [`SHAPE_TOLERANCE`] of the pipe's
     /// clamp angles.
-    pub fn rear_in_clamp_shape(&self) -> bool {
+    pub fn rear_set(&self) -> bool {
         let (outer, inner) = self.clamp_angles;
         let (q4, q5) = (self.joints[3], self.joints[4]);
         let near = |q: Real, want: Real| (q.abs() - want).abs() < SHAPE_TOLERANCE;
-        self.pressed[4] && self.pressed[5] && q4 * q5 > 0.0 && near(q5, outer) && near(q4, inner)
+        let shaped = q4 * q5 > 0.0 && near(q5, outer) && near(q4, inner);
+        self.clamped[1] || (self.pressed[4] && self.pressed[5] && shaped)
     }
 
     /// The robot lying straight along the centerline of a network with `bends`, its nose at

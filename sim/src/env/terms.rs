@@ -20,7 +20,7 @@ pub struct RewardTerms {
     pub shaping: Real,
     /// A bonus for reaching a goal.
     pub bonus: Real,
-    /// A penalty for failing, as the (negative) reward it adds.
+    /// A penalty for failing (or a master's cost per decision), as the (negative) reward it adds.
     pub penalty: Real,
 }
 

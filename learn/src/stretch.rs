@@ -1,8 +1,9 @@
 //! A skill episode built around the skill's own goal (a *stretch*): it starts where the host
 //! hands control to the skill inside a whole task, ends with success and a bonus where the
-//! skill's hand-off condition ([`handoff::handed_over`]) holds for the bend it started on,
-//! and ends with failure when the robot has clearly lost it: slid back, no V gripping for
-//! too long, or no progress for too long. Optional shaping rewards the front V's roll towards
+//! skill's hand-off condition ([`handoff::handed_over`]) holds for the bend it started on
+//! or where the rules pass control on as the master would ([`handoff::moved_on`]), and ends
+//! with failure when the robot has clearly lost it: slid back, no V gripping for too long,
+//! no progress for too long, or control taken by the rules with the skill's part undone. Optional shaping rewards the front V's roll towards
 //! the bend's plane and the Vs' clamping as potential differences γΦ(s′) − Φ(s), which do not
 //! change which policy is optimal.
 
@@ -117,6 +118,9 @@ pub enum Verdict {
     Unclamped,
     /// No progress for [`StretchConfig::stall_steps`].
     Stalled,
+    /// The rules took control from the skill with its part undone
+    /// ([`handoff::moved_on`]), as the master would.
+    Displaced,
     /// [`StretchConfig::max_steps`] passed without an end: cut, not failed.
     TooLong,
 }
@@ -131,7 +135,7 @@ impl Verdict {
     pub fn is_failure(self) -> bool {
         matches!(
             self,
-            Verdict::SlidBack | Verdict::Unclamped | Verdict::Stalled
+            Verdict::SlidBack | Verdict::Unclamped | Verdict::Stalled | Verdict::Displaced
         )
     }
 }
@@ -198,6 +202,11 @@ impl Stretch {
         if reached || at_end {
             return Some(Verdict::Reached);
         }
+        match handoff::moved_on(self.skill, s, self.bend.as_ref()) {
+            Some(true) => return Some(Verdict::Reached),
+            Some(false) => return Some(Verdict::Displaced),
+            None => {}
+        }
         self.best_nose = self.best_nose.max(s.nose_s);
         if s.nose_s < self.best_nose - c.slide_back_m {
             return Some(Verdict::SlidBack);
@@ -245,9 +254,9 @@ mod tests {
         let mut falling = at(1.95);
         falling.clamped = [false; 2];
         assert_eq!(
-            exit.judge(&falling, false, &c),
-            None,
-            "open Vs reach no goal"
+            Stretch::begin(Skill::ExitTurn, &at(1.6), &c).judge(&falling, false, &c),
+            Some(Verdict::Displaced),
+            "open Vs pass nothing on"
         );
         assert_eq!(exit.judge(&at(1.95), false, &c), Some(Verdict::Reached));
     }

@@ -233,6 +233,42 @@ pub fn handed_over(skill: Skill, s: &Sensed, bend: &Bend) -> bool {
     s.clamped.iter().any(|c| *c) && goal_reached(skill, s, bend)
 }
 
+/// The skill that takes over from `skill` in the ordinary run of a level bend.
+fn follows(skill: Skill) -> Skill {
+    match skill {
+        Skill::ClampDrive => Skill::EnterTurn,
+        Skill::EnterTurn => Skill::ExitTurn,
+        Skill::ExitTurn => Skill::ClampDrive,
+    }
+}
+
+/// Whether the rules, with `skill` running since their focus was `bend`, take control from
+/// it, and if so whether the skill has passed on a robot it holds (a V clamped): `None`
+/// while they still call for `skill` ([`rule_after`]); `Some(true)` when its goal holds, the skill
+/// that follows in a bend's ordinary run takes over (Clamp Drive → Enter Turn, also to line
+/// up for a climbing bend; Enter Turn → Exit Turn; Exit Turn → Clamp Drive) or the focus has
+/// moved to a later bend (Exit Turn → Enter Turn where bends follow closely); `Some(false)`
+/// when they take it away with the skill's part undone (an alignment for a climbing bend
+/// that drove on into it, a robot slipped back into an earlier stretch).
+pub fn moved_on(skill: Skill, s: &Sensed, bend: Option<&Bend>) -> Option<bool> {
+    let next = rule_after(s, Some(skill));
+    if next == skill {
+        return None;
+    }
+    let Some(b) = bend else {
+        return Some(true);
+    };
+    let climbing_turn = skill == Skill::EnterTurn && b.climbing;
+    let later_bend = focus(s).is_none_or(|f| f.index > b.index);
+    let holds = s.clamped.iter().any(|c| *c);
+    Some(
+        holds
+            && (goal_reached(skill, s, b)
+                || (next == follows(skill) && !climbing_turn)
+                || later_bend),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -345,6 +381,37 @@ mod tests {
         assert!(
             all_wheels.rear_set(),
             "all three wheels on the wall, however folded"
+        );
+    }
+
+    #[test]
+    fn the_rules_take_control_from_a_skill_that_did_its_part_or_from_one_that_lost_it() {
+        let bend = robot_at(0.0).bends[0];
+        let on = |skill, nose| moved_on(skill, &robot_at(nose), Some(&bend));
+        assert_eq!(
+            on(Skill::ClampDrive, 0.90),
+            None,
+            "still driving to the bend"
+        );
+        assert_eq!(on(Skill::ClampDrive, 0.97), Some(true));
+        assert_eq!(on(Skill::EnterTurn, 1.60), Some(true));
+        assert_eq!(on(Skill::EnterTurn, 0.80), Some(false), "slipped back");
+        assert_eq!(on(Skill::ExitTurn, 1.94), Some(true));
+        let climbing = Bend {
+            climbing: true,
+            ..bend
+        };
+        let misaligned = |nose: Real| Sensed {
+            front_roll_error: Some(2.4),
+            ..Sensed::straight_at(nose, vec![climbing])
+        };
+        let align = |nose| moved_on(Skill::EnterTurn, &misaligned(nose), Some(&climbing));
+        assert_eq!(align(0.98), None, "lining up");
+        assert_eq!(align(1.08), Some(false), "drove on into the bend unaligned");
+        assert_eq!(
+            moved_on(Skill::ClampDrive, &misaligned(0.97), Some(&climbing)),
+            Some(true),
+            "Clamp Drive hands a misaligned robot to the alignment"
         );
     }
 

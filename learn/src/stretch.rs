@@ -2,11 +2,11 @@
 //! hands control to the skill inside a whole task, ends with success and a bonus where the
 //! skill's hand-off condition ([`handoff::handed_over`]) holds for the bend it started on
 //! or where the rules pass control on as the master would ([`handoff::moved_on`]), and ends
-//! with failure when the robot has clearly lost it: slid back, no V gripping for too long,
-//! no progress for too long, or control taken by the rules with the skill's part undone. Optional shaping rewards the front V's roll towards
-//! the bend's plane and the Vs' clamping as potential differences γΦ(s′) − Φ(s), which do not
-//! change which policy is optimal.
-
+//! with failure when the robot has clearly lost it: slid back, not holding on to the wall
+//! for too long, no progress for too long, or control taken by the rules with the skill's
+//! part undone. Optional shaping rewards the front V's roll towards the bend's plane and
+//! the Vs' clamping as potential differences γΦ(s′) − Φ(s), which do not change which
+//! policy is optimal.
 use serde::{Deserialize, Serialize};
 
 use pirate_policies::handoff;
@@ -34,7 +34,8 @@ pub struct StretchConfig {
     pub max_steps: u32,
     /// Failure when the nose is this far behind the furthest it reached (m).
     pub slide_back_m: f32,
-    /// Failure when neither V has been clamped for this many steps in a row.
+    /// Failure when the robot has not held on to the wall ([`Sensed::holds`]) for this many
+    /// steps in a row.
     pub unclamped_steps: u32,
     /// Failure when the nose has not gained [`StretchConfig::stall_m`] for this many steps.
     pub stall_steps: u32,
@@ -114,7 +115,7 @@ pub enum Verdict {
     Reached,
     /// The nose fell back [`StretchConfig::slide_back_m`] behind its best.
     SlidBack,
-    /// Neither V was clamped for [`StretchConfig::unclamped_steps`].
+    /// The robot did not hold on to the wall for [`StretchConfig::unclamped_steps`].
     Unclamped,
     /// No progress for [`StretchConfig::stall_steps`].
     Stalled,
@@ -211,11 +212,7 @@ impl Stretch {
         if s.nose_s < self.best_nose - c.slide_back_m {
             return Some(Verdict::SlidBack);
         }
-        self.unclamped = if s.clamped.iter().any(|c| *c) {
-            0
-        } else {
-            self.unclamped + 1
-        };
+        self.unclamped = if s.holds() { 0 } else { self.unclamped + 1 };
         if self.unclamped >= c.unclamped_steps {
             return Some(Verdict::Unclamped);
         }
@@ -251,8 +248,9 @@ mod tests {
         assert_eq!(st.judge(&at(0.96), false, &c), Some(Verdict::Reached));
         let mut exit = Stretch::begin(Skill::ExitTurn, &at(1.6), &c);
         assert_eq!(exit.judge(&at(1.7), false, &c), None);
-        let mut falling = at(1.95);
+        let mut falling = at(2.1);
         falling.clamped = [false; 2];
+        falling.pressed = [false; 6];
         assert_eq!(
             Stretch::begin(Skill::ExitTurn, &at(1.6), &c).judge(&falling, false, &c),
             Some(Verdict::Displaced),
@@ -272,6 +270,7 @@ mod tests {
         let mut loose = Stretch::begin(Skill::ClampDrive, &at(0.5), &c);
         let mut open = at(0.5);
         open.clamped = [false; 2];
+        open.pressed = [false; 6];
         let ends: Vec<_> = (0..c.unclamped_steps)
             .map(|_| loose.judge(&open, false, &c))
             .collect();

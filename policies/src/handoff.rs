@@ -225,12 +225,13 @@ pub fn goal_reached(skill: Skill, s: &Sensed, bend: &Bend) -> bool {
     }
 }
 
-/// Whether `skill` has handed over: its goal reached ([`goal_reached`]) with at least one V
-/// clamped. A robot sliding through the goal with both Vs open (falling down a vertical
-/// section) has not done the skill's part, since the next skill takes over a clamped robot.
+/// Whether `skill` has handed over: its goal reached ([`goal_reached`]) with the robot holding
+/// on to the wall ([`Sensed::holds`]). A robot sliding through the goal with both Vs open
+/// (falling down a vertical section) has not done the skill's part, since the next skill
+/// takes over a robot that holds.
 /// The learned skills' episode ends and the executor's early stop of a learned skill use this.
 pub fn handed_over(skill: Skill, s: &Sensed, bend: &Bend) -> bool {
-    s.clamped.iter().any(|c| *c) && goal_reached(skill, s, bend)
+    s.holds() && goal_reached(skill, s, bend)
 }
 
 /// The skill that takes over from `skill` in the ordinary run of a level bend.
@@ -243,7 +244,7 @@ fn follows(skill: Skill) -> Skill {
 }
 
 /// Whether the rules, with `skill` running since their focus was `bend`, take control from
-/// it, and if so whether the skill has passed on a robot it holds (a V clamped): `None`
+/// it, and if so whether the skill has passed on a robot that holds ([`Sensed::holds`]): `None`
 /// while they still call for `skill` ([`rule_after`]); `Some(true)` when its goal holds, the skill
 /// that follows in a bend's ordinary run takes over (Clamp Drive → Enter Turn, also to line
 /// up for a climbing bend; Enter Turn → Exit Turn; Exit Turn → Clamp Drive) or the focus has
@@ -260,9 +261,8 @@ pub fn moved_on(skill: Skill, s: &Sensed, bend: Option<&Bend>) -> Option<bool> {
     };
     let climbing_turn = skill == Skill::EnterTurn && b.climbing;
     let later_bend = focus(s).is_none_or(|f| f.index > b.index);
-    let holds = s.clamped.iter().any(|c| *c);
     Some(
-        holds
+        s.holds()
             && (goal_reached(skill, s, b)
                 || (next == follows(skill) && !climbing_turn)
                 || later_bend),
@@ -397,6 +397,27 @@ mod tests {
         assert_eq!(on(Skill::EnterTurn, 1.60), Some(true));
         assert_eq!(on(Skill::EnterTurn, 0.80), Some(false), "slipped back");
         assert_eq!(on(Skill::ExitTurn, 1.94), Some(true));
+        let middles_free = Sensed {
+            clamped: [false; 2],
+            pressed: [true, true, false, false, true, true],
+            ..robot_at(2.2)
+        };
+        assert!(middles_free.holds());
+        assert_eq!(
+            moved_on(Skill::ExitTurn, &middles_free, Some(&bend)),
+            Some(true),
+            "Vs grip with their middle wheels free, as in a bend"
+        );
+        let open = Sensed {
+            pressed: [false; 6],
+            ..middles_free
+        };
+        assert!(!open.holds());
+        assert_eq!(
+            moved_on(Skill::ExitTurn, &open, Some(&bend)),
+            Some(false),
+            "both Vs open pass nothing on"
+        );
         let climbing = Bend {
             climbing: true,
             ..bend

@@ -281,7 +281,7 @@ mod tests {
             speeds,
             clamped: [false; 2],
             pressed: [true, true, false, false, true, true],
-            clamp_angles: (0.9, 0.5),
+            clamp_angles: sensing::FALLBACK_CLAMP,
             bends: Vec::new(),
             front_roll_error: None,
         }

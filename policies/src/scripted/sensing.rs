@@ -123,7 +123,7 @@ pub fn sense(world: &World) -> Sensed {
 }
 
 /// Clamp angles assumed where the robot's geometry cannot clamp the pipe at all (rad).
-const FALLBACK_CLAMP: (Real, Real) = (0.9, 0.5);
+pub const FALLBACK_CLAMP: (Real, Real) = (0.9, 0.5);
 
 /// The straight-pipe clamp angles (outer, inner) of `world`'s pipe diameter (rad).
 pub fn clamp_angles(world: &World) -> (Real, Real) {
@@ -181,6 +181,15 @@ impl Sensed {
         let near = |q: Real, want: Real| (q.abs() - want).abs() < SHAPE_TOLERANCE;
         let shaped = q4 * q5 > 0.0 && near(q5, outer) && near(q4, inner);
         self.clamped[1] || (self.pressed[4] && self.pressed[5] && shaped)
+    }
+
+    /// Whether the robot holds on to the wall: either V grips ([`Sensed::grips`] at the pipe's
+    /// clamp angles) or the rear V is set ([`Sensed::rear_set`]). A V in a bend or in vertical
+    /// pipe often grips with its middle wheel free, so `clamped` (all three wheels) is too
+    /// strict a test of whether a skill passes on a robot that holds.
+    pub fn holds(&self) -> bool {
+        let outer = self.clamp_angles.0;
+        self.grips(0, outer) || self.grips(1, outer) || self.rear_set()
     }
 
     /// The robot lying straight along the centerline of a network with `bends`, its nose at

@@ -8,7 +8,9 @@
 //!
 //! A `flat` card is the agent itself; a `master` card runs over the skills its `skills` map
 //! names (skill cards or `scripted`); a `skill` card runs in its slot under the scripted master
-//! with the other two skills scripted.
+//! with the other two skills scripted; three skill cards `PREFIX-clamp-drive`,
+//! `PREFIX-enter-turn` and `PREFIX-exit-turn` also run together under the scripted master as
+//! `PREFIX-skills`.
 
 use crate::baselines::{NaiveDrive, RandomPolicy};
 use crate::executor::{Hierarchical, SkillSet};
@@ -71,7 +73,8 @@ pub enum AgentGroup {
     Flat,
     /// A learned master over skills (a master card).
     Hierarchical,
-    /// One learned skill under the scripted master and the other two scripted skills.
+    /// Learned skills under the scripted master: one (the other two scripted), or a set of
+    /// three (`PREFIX-skills`).
     Skill,
 }
 
@@ -185,11 +188,71 @@ fn model_agents(dir: &Path) -> Result<Vec<Entry>, OnnxError> {
     if !dir.exists() {
         return Ok(Vec::new());
     }
-    Ok(onnx::discover(dir)?
+    let found: Vec<Discovered> = onnx::discover(dir)?
         .into_iter()
         .filter_map(Result::ok)
+        .collect();
+    let under_rules = rule_master_entries(&found);
+    Ok(found
+        .into_iter()
         .map(|d| model_entry(d, dir.to_path_buf()))
+        .chain(under_rules)
         .collect())
+}
+
+/// Suffix of the agent that runs a set of three learned skills under the rule-based master.
+pub const UNDER_RULES_SUFFIX: &str = "-skills";
+
+/// For every prefix `P` with the three skill cards `P-clamp-drive`, `P-enter-turn` and
+/// `P-exit-turn` (each its own skill, all reading the same observation), the agent
+/// `P-skills`: the rule-based master over those learned skills, to see the skills work
+/// together before a master is trained over them.
+fn rule_master_entries(found: &[Discovered]) -> Vec<Entry> {
+    let card = |name: &str, skill: Skill| {
+        found.iter().find(|d| {
+            d.card.name == name && d.card.role == Role::Skill && d.card.skill == Some(skill)
+        })
+    };
+    found
+        .iter()
+        .filter_map(|d| {
+            let prefix = d
+                .card
+                .name
+                .strip_suffix(&format!("-{}", Skill::ClampDrive.name()))?;
+            let [a, b, c] = Skill::ALL.map(|s| card(&format!("{prefix}-{}", s.name()), s));
+            let cards = [a?, b?, c?];
+            let layout = |d: &Discovered| (d.card.state_set, d.card.frame, d.card.depth_size());
+            if cards.iter().any(|d| layout(d) != layout(cards[0])) {
+                return None;
+            }
+            let paths = cards.map(|d| d.card_path.clone());
+            let skills = move || {
+                let [a, b, c] = Skill::ALL;
+                let one = |s: Skill| -> Result<Box<dyn Policy>, PolicyError> {
+                    onnx::load_policy(&paths[s.index()])
+                        .map(|p| stopping_at_goal(s, p))
+                        .map_err(|e| PolicyError::Other(e.to_string()))
+                };
+                Ok([one(a)?, one(b)?, one(c)?])
+            };
+            let make_skills = skills.clone();
+            let name = format!("{prefix}{UNDER_RULES_SUFFIX}");
+            let description = format!(
+                "rule-based master over the learned skills {prefix}-clamp-drive, \
+                 {prefix}-enter-turn and {prefix}-exit-turn"
+            );
+            let mut entry = Entry::new(&name, &description, move || {
+                Ok(Box::new(Hierarchical::new(
+                    Box::new(crate::scripted::ScriptedMaster::default()),
+                    make_skills()?,
+                )) as Box<dyn Policy>)
+            });
+            (entry.info.state_set, entry.info.frame, entry.info.depth) = layout(cards[0]);
+            entry.info.group = AgentGroup::Skill;
+            Some(entry.with_skills(skills))
+        })
+        .collect()
 }
 
 /// The catalogue row for one discovered model.
@@ -408,6 +471,21 @@ mod tests {
         master
     }
 
+    /// The first command of `registry`'s agent `name` on `straight-2m` (kinematic, world frame).
+    fn first_command(registry: &Registry, name: &str) -> crate::policy::Command {
+        let sc = scenario::find("straight-2m").unwrap();
+        let mut env = Env::new(sc, EnvConfig::default()).unwrap();
+        let (obs, _) = env.reset(0);
+        let mut agent = registry.agent(name).unwrap();
+        agent.reset(0);
+        agent
+            .act(&Context {
+                obs: &obs,
+                env: &env,
+            })
+            .unwrap()
+    }
+
     #[test]
     fn model_cards_in_the_models_directory_become_agents() {
         let dir = TempDir::new("registry");
@@ -449,18 +527,8 @@ mod tests {
             flat.description
         );
 
-        let sc = scenario::find("straight-2m").unwrap();
-        let mut env = Env::new(sc, EnvConfig::default()).unwrap();
         for n in ["tiny-flat", "tiny-exit", "tiny-master"] {
-            let mut agent = registry.agent(n).unwrap();
-            let (obs, _) = env.reset(0);
-            agent.reset(0);
-            let cmd = agent
-                .act(&Context {
-                    obs: &obs,
-                    env: &env,
-                })
-                .unwrap();
+            let cmd = first_command(&registry, n);
             assert!(cmd.action().iter().all(|a| a.is_finite()), "{n}: {cmd:?}");
         }
         assert!(registry.skills("tiny-master").is_ok());
@@ -511,6 +579,41 @@ mod tests {
             err.contains("robot-exit.json") && err.contains("robot frame, the master the world"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn three_skill_cards_of_one_prefix_also_run_together_under_the_rules() {
+        let dir = TempDir::new("registry-skill-sets");
+        let lin = Linear::new(90, 12, 6);
+        let skill_card = |name: String, skill| {
+            write_pair(
+                dir.path(),
+                &kinematic_card(&name, Role::Skill, Some(skill)),
+                &policy_model(90, &lin, &lin),
+            );
+        };
+        for s in Skill::ALL {
+            skill_card(format!("set-{}", s.name()), s);
+        }
+        // A set with one skill in the wrong slot is no set.
+        skill_card("odd-clamp-drive".into(), Skill::ClampDrive);
+        skill_card("odd-enter-turn".into(), Skill::ExitTurn);
+        skill_card("odd-exit-turn".into(), Skill::ExitTurn);
+        let registry = Registry::open(dir.path()).unwrap();
+        let names = registry.names();
+        assert!(names.contains(&"set-skills".to_string()), "{names:?}");
+        assert!(!names.contains(&"odd-skills".to_string()), "{names:?}");
+        let info = registry.info("set-skills").unwrap();
+        assert!(info.hierarchical && info.group == AgentGroup::Skill);
+        assert!(info.description.contains("set-enter-turn"), "{info:?}");
+        assert!(registry.skills("set-skills").is_ok());
+        let cmd = first_command(&registry, "set-skills");
+        assert_eq!(
+            cmd.skill,
+            Some(Skill::ClampDrive),
+            "the rules start with Clamp Drive"
+        );
+        assert!(cmd.action().iter().all(|a| a.is_finite()), "{cmd:?}");
     }
 
     #[test]

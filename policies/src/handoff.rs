@@ -4,13 +4,13 @@
 //!
 //! For the bend the rules work on (their *focus*): Clamp Drive's goal is the nose wheel
 //! [`ENTER_BEFORE_M`] from the bend, where Enter Turn takes over; Enter Turn's goal is M3
-//! [`FRONT_CLEAR_M`] past the bend's end (the front V through), where Exit Turn takes over;
-//! Exit Turn's goal is the tail wheel [`TAIL_CLEAR_M`] past it with the rear V set
-//! ([`Sensed::rear_set`]; if it does not get there, [`EXIT_SETTLE_M`] further on), where the
-//! focus moves to the next bend and Clamp Drive takes over. A climbing bend (out of a vertical section) is taken
-//! by Clamp Drive, after an Enter Turn that lines the robot up apex inward if it is far off;
-//! that Enter Turn's goal is being lined up. All of it reads privileged state ([`Sensed`]).
-
+//! [`FRONT_CLEAR_M`] past the bend's end (the front V through) with the robot's two halves
+//! in line, where Exit Turn takes over; Exit Turn's goal is the tail wheel [`TAIL_CLEAR_M`]
+//! past it with the rear V set ([`Sensed::rear_set`]; if it does not get there,
+//! [`EXIT_SETTLE_M`] further on), where the focus moves to the next bend and Clamp Drive
+//! takes over. A climbing bend (out of a vertical section) is taken by Clamp Drive, after an
+//! Enter Turn that lines the robot up apex inward if it is far off; that Enter Turn's goal
+//! is being lined up. All of it reads privileged state ([`Sensed`]).
 use crate::scripted::sensing::{Bend, Sensed};
 use crate::skill::Skill;
 use rapier3d::math::Real;
@@ -40,15 +40,25 @@ const CLIMB_SLACK: Real = 0.15;
 /// ~20°); Clamp Drive takes the bend with less.
 const ALIGN_CLIMB_ABOVE: Real = 0.35;
 
-/// Whether an Enter Turn lining up for a climbing bend is done: both halves in line (J3
-/// near zero), both Vs pressing their outer and apex wheels on the wall again (in vertical
-/// pipe the middle wheels often hang free), the apex within [`ALIGN_CLIMB_ABOVE`] of inward.
+/// J3 below which the robot's two halves count as in line (rad, ~20°).
+const IN_LINE_BELOW: Real = 0.35;
+
+/// Whether the robot's two halves are in line (J3 near zero): Enter Turn brings the rear V
+/// round to the front's plane before it drives into the bend, and the skills after it
+/// cannot do that inside the bend.
+fn halves_in_line(s: &Sensed) -> bool {
+    s.joints[2].abs() < IN_LINE_BELOW
+}
+
+/// Whether an Enter Turn lining up for a climbing bend is done: both halves in line, both
+/// Vs pressing their outer and apex wheels on the wall again (in vertical pipe the middle
+/// wheels often hang free), the apex within [`ALIGN_CLIMB_ABOVE`] of inward.
 fn climb_aligned(s: &Sensed) -> bool {
     let p = &s.pressed;
     p[0] && p[1]
         && p[4]
         && p[5]
-        && s.joints[2].abs() < ALIGN_CLIMB_ABOVE
+        && halves_in_line(s)
         && s.front_roll_error
             .is_some_and(|e| e.abs() < ALIGN_CLIMB_ABOVE)
 }
@@ -212,7 +222,8 @@ pub fn focus(s: &Sensed) -> Option<Bend> {
 
 /// Whether `skill`, started with the rules' focus on `bend`, has done its part: Clamp Drive
 /// has brought the nose to the bend (or, at a climbing bend, the tail through it), Enter
-/// Turn the front V through it (or, at a climbing bend, the robot lined up), Exit Turn the
+/// Turn the front V through it with the two halves in line (or, at a climbing bend, the
+/// robot lined up), Exit Turn the
 /// tail through it with the rear V set. A skill episode of the learning work ends here with success.
 pub fn goal_reached(skill: Skill, s: &Sensed, bend: &Bend) -> bool {
     let t = THRESHOLDS;
@@ -220,7 +231,7 @@ pub fn goal_reached(skill: Skill, s: &Sensed, bend: &Bend) -> bool {
         Skill::ClampDrive if bend.climbing => t.tail_through(s, bend),
         Skill::ClampDrive => t.at_bend(s, bend),
         Skill::EnterTurn if bend.climbing => climb_aligned(s),
-        Skill::EnterTurn => t.front_through(s, bend),
+        Skill::EnterTurn => t.front_through(s, bend) && halves_in_line(s),
         Skill::ExitTurn => t.exited(s, bend),
     }
 }
@@ -234,23 +245,15 @@ pub fn handed_over(skill: Skill, s: &Sensed, bend: &Bend) -> bool {
     s.holds() && goal_reached(skill, s, bend)
 }
 
-/// The skill that takes over from `skill` in the ordinary run of a level bend.
-fn follows(skill: Skill) -> Skill {
-    match skill {
-        Skill::ClampDrive => Skill::EnterTurn,
-        Skill::EnterTurn => Skill::ExitTurn,
-        Skill::ExitTurn => Skill::ClampDrive,
-    }
-}
-
 /// Whether the rules, with `skill` running since their focus was `bend`, take control from
-/// it, and if so whether the skill has passed on a robot that holds ([`Sensed::holds`]): `None`
-/// while they still call for `skill` ([`rule_after`]); `Some(true)` when its goal holds, the skill
-/// that follows in a bend's ordinary run takes over (Clamp Drive → Enter Turn, also to line
-/// up for a climbing bend; Enter Turn → Exit Turn; Exit Turn → Clamp Drive) or the focus has
-/// moved to a later bend (Exit Turn → Enter Turn where bends follow closely); `Some(false)`
-/// when they take it away with the skill's part undone (an alignment for a climbing bend
-/// that drove on into it, a robot slipped back into an earlier stretch).
+/// it, and if so whether the skill has passed on a robot that holds ([`Sensed::holds`]):
+/// `None` while they still call for `skill` ([`rule_after`]); `Some(true)` when its goal
+/// holds ([`goal_reached`]), the focus has moved to a later bend (Exit Turn → Enter Turn
+/// where bends follow closely), or Clamp Drive hands over to Enter Turn (also to line up for
+/// a climbing bend); `Some(false)` when they take it away with the skill's part undone (an
+/// alignment for a climbing bend that drove on into it, an Enter Turn whose front V is
+/// through with the rear not yet brought round, a robot slipped back into an earlier
+/// stretch).
 pub fn moved_on(skill: Skill, s: &Sensed, bend: Option<&Bend>) -> Option<bool> {
     let next = rule_after(s, Some(skill));
     if next == skill {
@@ -259,14 +262,9 @@ pub fn moved_on(skill: Skill, s: &Sensed, bend: Option<&Bend>) -> Option<bool> {
     let Some(b) = bend else {
         return Some(true);
     };
-    let climbing_turn = skill == Skill::EnterTurn && b.climbing;
     let later_bend = focus(s).is_none_or(|f| f.index > b.index);
-    Some(
-        s.holds()
-            && (goal_reached(skill, s, b)
-                || (next == follows(skill) && !climbing_turn)
-                || later_bend),
-    )
+    let to_enter_turn = skill == Skill::ClampDrive && next == Skill::EnterTurn;
+    Some(s.holds() && (goal_reached(skill, s, b) || to_enter_turn || later_bend))
 }
 
 #[cfg(test)]
@@ -396,6 +394,16 @@ mod tests {
         assert_eq!(on(Skill::ClampDrive, 0.97), Some(true));
         assert_eq!(on(Skill::EnterTurn, 1.60), Some(true));
         assert_eq!(on(Skill::EnterTurn, 0.80), Some(false), "slipped back");
+        let twisted = Sensed {
+            joints: [0.9, 0.5, 2.3, 0.5, 0.9, 0.0],
+            ..robot_at(1.60)
+        };
+        assert!(!goal_reached(Skill::EnterTurn, &twisted, &bend));
+        assert_eq!(
+            moved_on(Skill::EnterTurn, &twisted, Some(&bend)),
+            Some(false),
+            "front V through, rear V not brought round"
+        );
         assert_eq!(on(Skill::ExitTurn, 1.94), Some(true));
         let middles_free = Sensed {
             clamped: [false; 2],

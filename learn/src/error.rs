@@ -26,6 +26,8 @@ pub enum FileOp {
     CreateDir,
     /// Moving a freshly written file over the old one.
     Replace,
+    /// Removing a file.
+    Remove,
 }
 
 impl fmt::Display for FileOp {
@@ -36,6 +38,7 @@ impl fmt::Display for FileOp {
             FileOp::Append => "append to",
             FileOp::CreateDir => "create",
             FileOp::Replace => "move into place",
+            FileOp::Remove => "remove",
         })
     }
 }
@@ -115,6 +118,18 @@ pub enum LearnError {
     CheckpointMismatch {
         /// The run directory holding the checkpoint.
         dir: PathBuf,
+    },
+    /// Another live process is training in the run directory.
+    #[error(
+        "{} is in use by training process {pid}: wait for it or stop it (if no such run is going, delete {})",
+        dir.display(),
+        dir.join(crate::run_lock::LOCK_FILE).display()
+    )]
+    RunInUse {
+        /// The run directory.
+        dir: PathBuf,
+        /// The process holding its lock.
+        pid: u32,
     },
     /// A checkpoint holds another number of environments than the run steps.
     #[error("the checkpoint has {saved} envs, the run {running}: resume with the same `num_envs`")]

@@ -21,6 +21,7 @@ pub mod normalizer;
 pub mod plot;
 pub mod ppo;
 pub mod run;
+pub mod run_lock;
 pub mod simul;
 pub mod stretch;
 #[cfg(test)]

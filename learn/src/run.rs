@@ -20,6 +20,7 @@ use super::hosted::HostedSkillEnv;
 use super::imitation;
 use super::learner::Learner;
 use super::ppo::{Trainer, UpdateStats};
+use super::run_lock::RunLock;
 use super::simul::{self, SimulTrainer};
 use pirate_policies::executor::SkillSet;
 use pirate_policies::onnx::card::{DepthSize, ModelCard, Role, Training, SCRIPTED};
@@ -361,7 +362,8 @@ pub struct RunOutcome {
 
 /// Runs (or resumes) `config` in `run_dir` until `total_steps` or until `stop()` says so;
 /// `on_update` sees each update's stats. When finished and `export_to` is given, exports the
-/// model and its card there, recording `command` in the card.
+/// model and its card there, recording `command` in the card. Refuses a run directory in
+/// which another process is training ([`RunLock`]).
 pub fn train(
     config: &TrainConfig,
     run_dir: &Path,
@@ -372,6 +374,7 @@ pub fn train(
     stop: impl Fn() -> bool,
 ) -> Fallible<RunOutcome> {
     create_dir(run_dir)?;
+    let _lock = RunLock::take(run_dir)?;
     let (mut t, wall_before) = trainer(config, run_dir)?;
     let path = run_dir.join(CURVE_FILE);
     curve::trim(&path, t.updates())?;

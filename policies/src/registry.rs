@@ -228,13 +228,8 @@ fn rule_master_entries(found: &[Discovered]) -> Vec<Entry> {
             }
             let paths = cards.map(|d| d.card_path.clone());
             let skills = move || {
-                let [a, b, c] = Skill::ALL;
-                let one = |s: Skill| -> Result<Box<dyn Policy>, PolicyError> {
-                    onnx::load_policy(&paths[s.index()])
-                        .map(|p| stopping_at_goal(s, p))
-                        .map_err(|e| PolicyError::Other(e.to_string()))
-                };
-                Ok([one(a)?, one(b)?, one(c)?])
+                skill_set(|s| onnx::load_policy(&paths[s.index()]).map(|p| stopping_at_goal(s, p)))
+                    .map_err(|e| PolicyError::Other(e.to_string()))
             };
             let make_skills = skills.clone();
             let name = format!("{prefix}{UNDER_RULES_SUFFIX}");

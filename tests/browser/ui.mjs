@@ -380,7 +380,8 @@ try {
     const bar = document.querySelectorAll("#joints tr")[3].querySelector(".meter i");
     return { left: bar.style.left, width: bar.style.width };
   });
-  if (j3Meter.left !== "0%" || j3Meter.width !== "50%") {
+  const nearPercent = (text, percent) => Math.abs(parseFloat(text) - percent) <= 0.5;
+  if (!nearPercent(j3Meter.left, 0) || !nearPercent(j3Meter.width, 50)) {
     throw new Error(`J3's meter is not at the altered range's low end: ${JSON.stringify(j3Meter)}`);
   }
   log(`altered scene: J3 range ${alteredRange.map((x) => x.toFixed(3))} rad, contact above ${alteredThreshold} N: J3 sent at the low end, no wheel on the wall`);

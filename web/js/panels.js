@@ -31,9 +31,9 @@ function meter() {
 
 function setMeter(bar, v) {
   const x = Math.max(-1, Math.min(1, Number.isFinite(v) ? v : 0));
-  const left = x >= 0 ? 50 : 50 + x * 50;
-  bar.style.left = `${left}%`;
-  bar.style.width = `${Math.abs(x) * 50}%`;
+  const tenths = (percent) => Math.round(percent * 10) / 10;
+  bar.style.left = `${tenths(x >= 0 ? 50 : 50 + x * 50)}%`;
+  bar.style.width = `${tenths(Math.abs(x) * 50)}%`;
 }
 
 function cell(row, className = "") {

@@ -86,16 +86,8 @@ pub fn build_envs(config: &TrainConfig) -> Fallible<Vec<Box<dyn TrainEnv>>> {
                         .skill
                         .ok_or_else(|| LearnError::config("regime `skill` needs `skill`"))?;
                     let scenarios = &config.env.scenarios;
-                    if let Some(host) = &config.env.within {
-                        let host =
-                            host_agent(host, config.env.within_skills_from.as_deref(), skill)?;
-                        let hosted = HostedSkillEnv::new(scenarios, &env, host, skill)?;
-                        return Ok(match &config.env.stretch {
-                            Some(stretch) => {
-                                Box::new(hosted.with_stretches(*stretch, config.ppo.gamma))
-                            }
-                            None => Box::new(hosted),
-                        });
+                    if let Some(hosted) = hosted_skill_env(config, scenarios, &env)? {
+                        return Ok(Box::new(hosted));
                     }
                     let pipe = PipeEnv::new(scenarios, &env, Some(skill))?;
                     if expert {
@@ -120,6 +112,28 @@ pub fn build_envs(config: &TrainConfig) -> Fallible<Vec<Box<dyn TrainEnv>>> {
             })
         })
         .collect()
+}
+
+/// The environment of a skill config trained inside whole tasks (`env.within`) over
+/// `scenarios` under `env`: the host's tasks, one stretch per episode with `env.stretch`;
+/// `None` for a config without a host.
+pub fn hosted_skill_env(
+    config: &TrainConfig,
+    scenarios: &[String],
+    env: &EnvConfig,
+) -> Fallible<Option<HostedSkillEnv>> {
+    let Some(host) = &config.env.within else {
+        return Ok(None);
+    };
+    let skill = config
+        .skill
+        .ok_or_else(|| LearnError::config("regime `skill` needs `skill`"))?;
+    let host = host_agent(host, config.env.within_skills_from.as_deref(), skill)?;
+    let hosted = HostedSkillEnv::new(scenarios, env, host, skill)?;
+    Ok(Some(match &config.env.stretch {
+        Some(stretch) => hosted.with_stretches(*stretch, config.ppo.gamma),
+        None => hosted,
+    }))
 }
 
 /// The agent hosting a trained `skill`: the hierarchical agent `name`, or, with

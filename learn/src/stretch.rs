@@ -47,6 +47,11 @@ pub struct StretchConfig {
     /// Weight of the clamp potential: the number of Vs with all three wheels on the wall
     /// (a re-clamp gets a gradient).
     pub clamp_weight: f32,
+    /// Weight of the in-line potential: the roll potential's `1 − |roll error| / π` times
+    /// `1 − |J3| / π`, so that with the front V turned to the bend's plane, bringing the rear
+    /// round to it (J3 back to 0, Enter Turn's goal) gets a gradient, while turning the front
+    /// by J3 in the first place costs nothing.
+    pub in_line_weight: f32,
 }
 
 impl Default for StretchConfig {
@@ -63,6 +68,7 @@ impl Default for StretchConfig {
             stall_m: 0.01,
             roll_weight: 0.0,
             clamp_weight: 0.0,
+            in_line_weight: 0.0,
         }
     }
 }
@@ -77,8 +83,10 @@ impl StretchConfig {
             ),
             (self.bonus.is_finite(), "`env.stretch.bonus` must be finite"),
             (
-                self.roll_weight.is_finite() && self.clamp_weight.is_finite(),
-                "`env.stretch.roll_weight` and `clamp_weight` must be finite",
+                self.roll_weight.is_finite()
+                    && self.clamp_weight.is_finite()
+                    && self.in_line_weight.is_finite(),
+                "`env.stretch.roll_weight`, `clamp_weight` and `in_line_weight` must be finite",
             ),
             (
                 self.failure_penalty.is_finite(),
@@ -160,7 +168,8 @@ pub fn potential(s: &Sensed, c: &StretchConfig) -> f32 {
         .front_roll_error
         .map_or(0.0, |e| 1.0 - e.abs() / std::f32::consts::PI);
     let clamped = s.clamped.iter().filter(|v| **v).count() as f32;
-    c.roll_weight * roll + c.clamp_weight * clamped
+    let in_line = roll * (1.0 - s.joints[2].abs().min(std::f32::consts::PI) / std::f32::consts::PI);
+    c.roll_weight * roll + c.clamp_weight * clamped + c.in_line_weight * in_line
 }
 
 impl Stretch {
@@ -333,5 +342,37 @@ mod tests {
         // Discounted shaping over a finished stretch is −Φ(start), whatever the path.
         assert!((total + potential(&start, &c)).abs() < 1e-5, "{total}");
         assert!((potential(&start, &c) - 2.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_in_line_potential_pays_for_bringing_the_rear_round_not_for_turning_the_front() {
+        use std::f32::consts::FRAC_PI_2;
+        let c = StretchConfig {
+            in_line_weight: 1.0,
+            ..StretchConfig::default()
+        };
+        let mut front_off = at(0.5);
+        front_off.front_roll_error = Some(FRAC_PI_2);
+        let mut front_turned = front_off.clone();
+        (front_turned.front_roll_error, front_turned.joints[2]) = (Some(0.0), FRAC_PI_2);
+        let mut rear_round = front_turned.clone();
+        rear_round.joints[2] = 0.0;
+        let phi = |s: &Sensed| potential(s, &c);
+        assert!((phi(&front_off) - phi(&front_turned)).abs() < 1e-6);
+        assert!((phi(&rear_round) - 1.0).abs() < 1e-6);
+        assert!(phi(&rear_round) > phi(&front_turned) + 0.4);
+        let mut wrapped = rear_round.clone();
+        wrapped.joints[2] = 4.0;
+        assert_eq!(
+            phi(&wrapped),
+            0.0,
+            "J3 beyond ±π counts as the furthest from in line"
+        );
+        assert!(StretchConfig {
+            in_line_weight: f32::NAN,
+            ..c
+        }
+        .check()
+        .is_err());
     }
 }

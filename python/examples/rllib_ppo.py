@@ -145,9 +145,13 @@ def export(algo: Any, args: argparse.Namespace, steps: int) -> str:
             inputs = self.module.forward_inference({"obs": obs})["action_dist_inputs"]
             return inputs if master else torch.chunk(inputs, 2, dim=-1)
 
+    probe = make_env(env_config(args))
+    frame = probe.unwrapped.config["frame"]
+    probe.close()
     card: dict[str, Any] = {
         "role": "master" if master else "skill" if args.kind == "skill" else "flat",
         "state_set": args.state_set,
+        "frame": frame,
         "training": {
             "command": shlex.join([sys.executable, *sys.argv]),
             "seed": args.seed,

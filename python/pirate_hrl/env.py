@@ -138,8 +138,10 @@ class PirateEnv(_NativeEnv):
 class SkillEnv(_NativeEnv):
     """One skill (``clamp-drive``, ``enter-turn``, ``exit-turn``): 12 set-points under the
     skill's Table II mask (unused components ignored) and control modes, in the skill's
-    episode as its Rust training env has it (``policies/configs/hrl-visual-SKILL.toml``:
-    its specialised scenario, step limit and auxiliary reward) unless overridden."""
+    episode as its Rust training env has it (``policies/configs/hrl-visual-SKILL.toml``: one
+    stretch of the skill inside a task the scripted agent runs, from where the rules hand it
+    control to its goal or until it has lost it, with the config's shaping rewards) unless
+    overridden; resets without a seed take a task's stretches in turn, as the trainer does."""
 
     def __init__(
         self,
@@ -154,7 +156,7 @@ class SkillEnv(_NativeEnv):
         render_mode: str | None = None,
     ) -> None:
         """As :class:`PirateEnv`; ``scenario`` and ``max_steps`` default to the skill's
-        training config (e.g. ``skill-clamp-drive``, 600 steps)."""
+        training config (``skill-stretches-long-lead``; a stretch is cut after 400 steps)."""
         spec = spec_json(
             "skill",
             scenario=scenario,

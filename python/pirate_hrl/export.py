@@ -19,10 +19,10 @@ from pathlib import Path
 from typing import Any
 
 from . import _native
-from .spaces import KINEMATIC_LEN, SKILLS
+from .spaces import KINEMATIC_LEN, KINEMATIC_ROBOT_LEN, SKILLS
 
 #: The card's fields (``policies/ONNX.md``); any other is refused.
-CARD_FIELDS = ("name", "role", "skill", "state_set", "obs_len", "depth", "training", "skills", "notes")
+CARD_FIELDS = ("name", "role", "skill", "state_set", "frame", "obs_len", "depth", "training", "skills", "notes")
 #: The ``training`` object's fields, all required.
 TRAINING_FIELDS = ("command", "seed", "steps", "config")
 ROLES = ("flat", "skill", "master")
@@ -73,6 +73,11 @@ def build_card(name: str, card: Mapping[str, Any]) -> dict[str, Any]:
     if state_set not in ("kinematic", "visual"):
         raise ValueError(f"card field `state_set` must be kinematic or visual, got {state_set!r}")
     out["state_set"] = state_set
+    frame = card.get("frame", "world")
+    if frame not in ("world", "robot"):
+        raise ValueError(f"card field `frame` must be world or robot, got {frame!r}")
+    if "frame" in card:
+        out["frame"] = frame
     pixels = 0
     depth = card.get("depth")
     if depth is not None and (not isinstance(depth, Mapping) or sorted(depth) != ["height", "width"]):
@@ -83,10 +88,10 @@ def build_card(name: str, card: Mapping[str, Any]) -> dict[str, Any]:
             if not 1 <= _int(v, f"depth.{side}") <= MAX_DEPTH_SIDE:
                 raise ValueError(f"card field `depth.{side}` must be in 1..={MAX_DEPTH_SIDE}, got {v}")
         pixels = width * height
-    obs_len = KINEMATIC_LEN + pixels
+    obs_len = (KINEMATIC_ROBOT_LEN if frame == "robot" else KINEMATIC_LEN) + pixels
     if _int(card.get("obs_len", obs_len), "obs_len") != obs_len:
         raise ValueError(
-            f"card field `obs_len` is {card['obs_len']}, the {state_set} state set gives {obs_len}"
+            f"card field `obs_len` is {card['obs_len']}, the {state_set} state set in the {frame} frame gives {obs_len}"
         )
     out["obs_len"] = obs_len
     if depth is not None:
@@ -179,6 +184,20 @@ def _declare_output_widths(onnx_path: Path, widths: dict[str, int]) -> None:
     onnx.save(model, str(onnx_path))
 
 
+def _check_input_width(policy: Any, card: Mapping[str, Any]) -> None:
+    """Refuses a policy whose observation space (where it has one, as an SB3 model does) is
+    not the card's ``obs_len`` wide, naming both, before the exporter fails on the shapes."""
+    shape = getattr(getattr(policy, "observation_space", None), "shape", None)
+    if shape is None or len(shape) != 1 or shape[0] == card["obs_len"]:
+        return
+    frame = card.get("frame", "world")
+    raise ValueError(
+        f"the policy takes {shape[0]} observation values, the card ({card['state_set']}, {frame} frame) "
+        f"gives {card['obs_len']}: set the card's `frame` (and `depth`) to the env's "
+        f"(`env.unwrapped.config['frame']`)"
+    )
+
+
 def export_onnx(
     policy: Any,
     path_or_name: str | os.PathLike[str],
@@ -192,7 +211,8 @@ def export_onnx(
     ``path_or_name``: ``DIR/NAME`` (``.onnx`` optional), or a bare ``NAME`` written to
     ``models_dir`` (default ``$PIRATE_MODELS_DIR`` or the repository's ``policies/models``),
     where ``pirate eval --agent NAME`` finds it. ``card``: the fields of ``policies/ONNX.md``
-    (``role``, ``skill`` for a skill, ``state_set``, ``depth`` for a non-default camera,
+    (``role``, ``skill`` for a skill, ``state_set``, ``frame`` for the robot frame, ``depth`` for a
+    non-default camera,
     ``training`` with ``command``, ``seed``, ``steps``, ``config``, and optionally ``skills``
     and ``notes``); ``name`` and ``obs_len`` are filled in. Returns the ``.onnx`` path.
     """
@@ -200,6 +220,7 @@ def export_onnx(
 
     onnx_path = _target(path_or_name, models_dir)
     full = build_card(onnx_path.stem, card)
+    _check_input_width(policy, full)
     module = _module(policy, full["role"])
     outputs = ["logits"] if full["role"] == "master" else ["mean", "log_std"]
     onnx_path.parent.mkdir(parents=True, exist_ok=True)

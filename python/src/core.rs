@@ -2,7 +2,8 @@
 //! stream, the action check, and the episode's phase (stepping before `reset` or after the
 //! episode ended is refused, as is stepping after a panic until the next `reset`).
 
-use pirate_learn::env::{MasterEnv, PipeEnv, SimulEnv};
+use pirate_learn::env::{MasterEnv, PipeEnv, SimulEnv, TrainEnv};
+use pirate_learn::hosted::HostedSkillEnv;
 use pirate_policies::skill::Skill;
 use pirate_sim::env::layout::kinematic_len;
 use pirate_sim::env::{Env, EnvConfig, Environment, Info, StateSet};
@@ -17,6 +18,9 @@ use crate::spec::{Built, EnvSpec};
 pub enum Inner {
     /// The robot, flat or under one skill.
     Pipe(PipeEnv),
+    /// One skill inside whole tasks run by the scripted agent (a skill config with
+    /// `env.within`), one stretch per episode with `env.stretch`.
+    Hosted(HostedSkillEnv),
     /// A master's decision process over three skills.
     Master(MasterEnv),
     /// HRL SIMUL's robot under the skill each step names.
@@ -28,8 +32,25 @@ impl Inner {
     fn environment(&mut self) -> &mut dyn Environment<Action = [f32]> {
         match self {
             Self::Pipe(e) => e,
+            Self::Hosted(e) => e,
             Self::Master(e) => e,
             Self::Simul(e) => e,
+        }
+    }
+
+    /// Episodes in a row that start from one task (several for stretches of a hosted skill).
+    fn parts_per_task(&self) -> u64 {
+        match self {
+            Self::Hosted(e) => e.episodes_per_task(),
+            _ => 1,
+        }
+    }
+
+    /// Starts episode `part` of the task `seed`.
+    fn reset(&mut self, seed: u64, part: u64) -> (Vec<f32>, Info) {
+        match self {
+            Self::Hosted(e) => e.reset_part(seed, part),
+            other => other.environment().reset(seed),
         }
     }
 
@@ -37,6 +58,7 @@ impl Inner {
     fn robot(&self) -> &Env {
         match self {
             Self::Pipe(e) => e.env(),
+            Self::Hosted(e) => e.env(),
             Self::Master(e) => e.env(),
             Self::Simul(e) => e.env(),
         }
@@ -124,11 +146,11 @@ impl Core {
         self.inner.robot().observation_len()
     }
 
-    /// Starts an episode with `seed`, or the stream's next seed.
+    /// Starts an episode: the first of task `seed`, or the stream's next episode.
     pub fn reset(&mut self, seed: Option<u64>) -> Fallible<Transition> {
-        let seed = self.seeds.next(seed);
+        let (seed, part) = self.seeds.next(seed, self.inner.parts_per_task());
         self.phase = Phase::Broken;
-        let (obs, info) = guarded(|| Ok(self.inner.environment().reset(seed)))?;
+        let (obs, info) = guarded(|| Ok(self.inner.reset(seed, part)))?;
         self.phase = Phase::Running;
         self.obs.clone_from(&obs);
         Ok(Transition {

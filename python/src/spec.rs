@@ -1,7 +1,8 @@
 //! [`EnvSpec`]: the environment Python asks for, parsed from JSON (unknown fields refused),
 //! and how it is built from the Rust training environments of `pirate-learn`: the robot
-//! under the Table I modes (`flat`: `PipeEnv` without a skill), one skill (`skill`: `PipeEnv`
-//! with the skill's Table II mask and modes and the episode of its Rust training config), a
+//! under the Table I modes (`flat`: `PipeEnv` without a skill), one skill (`skill`: the
+//! skill's Table II mask and modes and the episode of its Rust training config: a
+//! `HostedSkillEnv` for a config trained inside the scripted agent's tasks, else `PipeEnv`), a
 //! master choosing among three skills (`master`: `MasterEnv`, 30-step options), or HRL
 //! SIMUL's env, where each step names a skill and its set-points (`simul`: `SimulEnv`).
 
@@ -10,7 +11,7 @@ use std::path::PathBuf;
 use serde::Deserialize;
 
 use pirate_learn::env::{MasterEnv, PipeEnv, SimulEnv};
-use pirate_learn::run::env_config;
+use pirate_learn::run::{env_config, hosted_skill_env};
 use pirate_learn::TrainConfig;
 use pirate_policies::onnx::DepthSize;
 use pirate_policies::registry::models_dir;
@@ -123,15 +124,22 @@ impl EnvSpec {
 
     /// Builds the environment.
     pub fn build(&self) -> Fallible<Built> {
-        let (config, scenario) = match (self.kind, self.skill) {
-            (Kind::Skill, Some(skill)) => self.trained(defaults::skill(skill)?),
-            (Kind::Master, _) => self.trained(defaults::master()?),
-            (Kind::Simul, _) => self.trained(defaults::simul()?),
-            _ => self.flat(),
+        let (train, (config, scenario)) = match (self.kind, self.skill) {
+            (Kind::Skill, Some(skill)) => {
+                let train = defaults::skill(skill)?;
+                (Some(train.clone()), self.trained(train))
+            }
+            (Kind::Master, _) => (None, self.trained(defaults::master()?)),
+            (Kind::Simul, _) => (None, self.trained(defaults::simul()?)),
+            _ => (None, self.flat()),
         };
         let scenarios = std::slice::from_ref(&scenario);
-        let (inner, action) = match self.kind {
-            Kind::Master => {
+        let hosted = match &train {
+            Some(train) => hosted_skill_env(train, scenarios, &config)?,
+            None => None,
+        };
+        let (inner, action) = match (self.kind, hosted) {
+            (Kind::Master, _) => {
                 let sources = self
                     .skills
                     .clone()
@@ -141,11 +149,12 @@ impl EnvSpec {
                 let env = MasterEnv::new(scenarios, &config, skills)?;
                 (Inner::Master(env), ActionKind::Skill)
             }
-            Kind::Simul => (
+            (Kind::Simul, _) => (
                 Inner::Simul(SimulEnv::new(scenarios, &config)?),
                 ActionKind::SkillAndAction,
             ),
-            Kind::Flat | Kind::Skill => {
+            (_, Some(env)) => (Inner::Hosted(env), ActionKind::Continuous),
+            (Kind::Flat | Kind::Skill, None) => {
                 let env = PipeEnv::new(scenarios, &config, self.skill)?;
                 (Inner::Pipe(env), ActionKind::Continuous)
             }

@@ -162,6 +162,11 @@ def test_skill_models_must_fit_their_slot_and_the_env(models_dir: Path) -> None:
             {"role": "flat", "state_set": "kinematic", "skills": {}, "training": TRAINING},
             "only for role master",
         ),
+        ({"role": "flat", "state_set": "kinematic", "frame": "body", "training": TRAINING}, "`frame` must be"),
+        (
+            {"role": "flat", "state_set": "kinematic", "frame": "robot", "obs_len": 90, "training": TRAINING},
+            "in the robot frame gives 89",
+        ),
     ],
 )
 def test_bad_cards_are_refused_before_export(models_dir: Path, card: dict[str, Any], message: str) -> None:
@@ -178,3 +183,19 @@ def test_a_model_the_loader_refuses_is_not_left_behind(models_dir: Path) -> None
             Gaussian(90, width=10), models_dir / "narrow", card=_card(role="flat", state_set="kinematic")
         )
     assert list(models_dir.iterdir()) == []
+
+
+def test_a_robot_frame_skill_exports_and_a_policy_of_another_width_is_refused(models_dir: Path) -> None:
+    env = pirate_hrl.make_skill("clamp-drive", "kinematic")
+    frame = env.unwrapped.config["frame"]
+    assert frame == "robot", "the skill envs train in the robot frame"
+    card = _card(role="skill", skill="clamp-drive", state_set="kinematic", frame=frame)
+    pirate_hrl.export_onnx(Gaussian(pirate_hrl.spaces.KINEMATIC_ROBOT_LEN), "tiny-robot", models_dir=models_dir, card=card)
+    assert json.loads((models_dir / "tiny-robot.json").read_text())["obs_len"] == env.observation_space.shape[0]
+
+    class WorldFramePolicy(Gaussian):
+        observation_space = pirate_hrl.spaces.observation_space("kinematic", (32, 32), "world")
+
+    with pytest.raises(ValueError, match="the policy takes 90 observation values, the card .kinematic, robot frame. gives 89"):
+        pirate_hrl.export_onnx(WorldFramePolicy(90), "tiny-wrong", models_dir=models_dir, card=card)
+    assert not (models_dir / "tiny-wrong.onnx").exists()

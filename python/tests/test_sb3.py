@@ -29,6 +29,7 @@ def test_sb3_ppo_trains_exports_and_drives_in_pirate_eval(models_dir: Path) -> N
             "role": "skill",
             "skill": "clamp-drive",
             "state_set": "kinematic",
+            "frame": env.unwrapped.config["frame"],
             "training": {
                 "command": "python -m pytest python/tests/test_sb3.py",
                 "seed": 1,

@@ -5,6 +5,7 @@ seed and actions, bit for bit: observations, rewards, flags and infos. The Rust 
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -14,6 +15,8 @@ from conftest import reference
 import pirate_hrl
 from pirate_hrl.env import _NativeEnv
 
+CONFIGS = Path(__file__).resolve().parents[2] / "policies" / "configs"
+
 FLOAT_INFO = ("progress_m", "distance_m", "network_length_m", "sim_time_s")
 
 
@@ -21,8 +24,9 @@ def _bits(values: Any) -> list[int]:
     return np.atleast_1d(np.asarray(values, dtype=np.float32)).view(np.uint32).tolist()
 
 
-def _python_episode(env: _NativeEnv, seed: int, actions: np.ndarray) -> tuple[list[dict[str, Any]], int]:
-    obs, info = env.reset(seed=seed)
+def _python_episode(env: _NativeEnv, seed: int | None, actions: np.ndarray) -> tuple[list[dict[str, Any]], int]:
+    """One episode: the first of task ``seed``, or the stream's next (``None``)."""
+    obs, info = env.reset(seed=seed) if seed is not None else env.reset()
     points = [{"obs": obs, "reward": 0.0, "terminated": False, "truncated": False, "info": info}]
     used = 0
     for a in actions:
@@ -38,11 +42,25 @@ def _python_episode(env: _NativeEnv, seed: int, actions: np.ndarray) -> tuple[li
     return points, used
 
 
-def _compare(env: _NativeEnv, seeds: list[int], steps: int, noise: float, skill: str | None = None) -> int:
+def _compare(
+    env: _NativeEnv,
+    seeds: list[int],
+    steps: int,
+    noise: float,
+    skill: str | None = None,
+    hosted: tuple[Path, list[int]] | None = None,
+) -> int:
+    """Compares episodes of ``seeds`` with the Rust side's; with ``hosted`` (a skill's training
+    config and each episode's part of its task), the Python episode of a part above 0 is the
+    stream's next after the one before, and the Rust one that part of task ``seed``."""
     rng = np.random.default_rng(7)
     # Beyond [-1, 1] on purpose: both sides clamp.
     actions = [rng.uniform(-1.3, 1.3, size=(steps, 12)).astype(np.float32) for _ in seeds]
-    python = [_python_episode(env, s, a) for s, a in zip(seeds, actions, strict=True)]
+    parts = hosted[1] if hosted is not None else [0] * len(seeds)
+    python = [
+        _python_episode(env, s if part == 0 else None, a)
+        for s, part, a in zip(seeds, parts, actions, strict=True)
+    ]
     config = env.config
     request = {
         "scenario": env.scenario,
@@ -52,8 +70,13 @@ def _compare(env: _NativeEnv, seeds: list[int], steps: int, noise: float, skill:
         "depth": list(env.depth_size),
         "reward": config["reward"],
         "skill": skill,
-        "episodes": [{"seed": s, "actions": a.tolist()} for s, a in zip(seeds, actions, strict=True)],
+        "episodes": [
+            {"seed": s, "part": part, "actions": a.tolist()}
+            for s, part, a in zip(seeds, parts, actions, strict=True)
+        ],
     }
+    if hosted is not None:
+        request["hosted"] = str(hosted[0])
     rust = reference(request)
     compared = 0
     for (points, used), ref in zip(python, rust, strict=True):
@@ -85,9 +108,10 @@ def test_flat_visual_matches_rust() -> None:
     assert _compare(env, seeds=[0], steps=60, noise=0.5) == 61
 
 
-def test_skill_env_matches_rust_through_its_episode_end() -> None:
-    env = pirate_hrl.make_skill("enter-turn", "kinematic", max_steps=25)
-    assert env.config["reward"]["camera_alignment"] == pytest.approx(0.004)
-    # The episode is truncated at the step limit, inside the 40 actions given.
-    n = _compare(env, seeds=[1001], steps=40, noise=0.0, skill="enter-turn")
-    assert n == 26
+def test_skill_env_matches_rust_through_a_tasks_stretches() -> None:
+    env = pirate_hrl.make_skill("enter-turn", "kinematic")
+    config = CONFIGS / "hrl-visual-enter-turn.toml"
+    # Two stretches of one task the scripted agent runs: part 0 (reset with the seed) and
+    # part 1 (the reset after it), each ended by its judge or after 60 random actions.
+    n = _compare(env, seeds=[1001, 1001], steps=60, noise=0.0, skill="enter-turn", hosted=(config, [0, 1]))
+    assert n >= 2

@@ -279,6 +279,12 @@ impl Default for NetConfig {
 }
 
 impl TrainConfig {
+    /// The skill a `skill`-regime config trains; the error says it is missing.
+    pub fn trained_skill(&self) -> Fallible<Skill> {
+        self.skill
+            .ok_or_else(|| LearnError::config("regime `skill` needs `skill`"))
+    }
+
     /// Parses a TOML config; the error names the bad field.
     pub fn from_toml(text: &str) -> Fallible<Self> {
         let config: Self =

@@ -82,9 +82,7 @@ pub fn build_envs(config: &TrainConfig) -> Fallible<Vec<Box<dyn TrainEnv>>> {
             Ok(match config.regime {
                 Regime::Srl => Box::new(PipeEnv::new(&config.env.scenarios, &env, None)?),
                 Regime::Skill => {
-                    let skill = config
-                        .skill
-                        .ok_or_else(|| LearnError::config("regime `skill` needs `skill`"))?;
+                    let skill = config.trained_skill()?;
                     let scenarios = &config.env.scenarios;
                     if let Some(hosted) = hosted_skill_env(config, scenarios, &env)? {
                         return Ok(Box::new(hosted));
@@ -125,9 +123,7 @@ pub fn hosted_skill_env(
     let Some(host) = &config.env.within else {
         return Ok(None);
     };
-    let skill = config
-        .skill
-        .ok_or_else(|| LearnError::config("regime `skill` needs `skill`"))?;
+    let skill = config.trained_skill()?;
     let host = host_agent(host, config.env.within_skills_from.as_deref(), skill)?;
     let hosted = HostedSkillEnv::new(scenarios, env, host, skill)?;
     Ok(Some(match &config.env.stretch {

@@ -115,6 +115,28 @@ fn the_long_lead_skill_networks_start_the_robot_on_straight_pipe_before_the_firs
 }
 
 #[test]
+fn the_climbing_skill_networks_meet_their_second_bend_out_of_a_vertical_climb() {
+    let sc = scenario::find("skill-stretches-climbing").unwrap();
+    for seed in 0..SEEDS {
+        let net = sc.network(seed);
+        let entry_z: Vec<f32> = net
+            .bends()
+            .map(|(_, b)| (b.pose.rotation * Vector::X).z)
+            .collect();
+        assert!(entry_z.len() >= 2, "seed {seed}: {} bends", entry_z.len());
+        assert!(
+            entry_z[0].abs() < 1e-4,
+            "seed {seed}: the first bend starts level"
+        );
+        assert!(
+            entry_z[1] > 0.999,
+            "seed {seed}: the second bend is entered climbing ({})",
+            entry_z[1]
+        );
+    }
+}
+
+#[test]
 fn skill_scenarios_start_where_the_skill_begins() {
     let enter = scenario::find("skill-enter-turn").unwrap();
     let exit = scenario::find("skill-exit-turn").unwrap();

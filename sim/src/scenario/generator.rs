@@ -105,10 +105,11 @@ fn draft(
             specs.push(SegmentSpec::Straight { length });
         }
         let radius_d = *g.radii_d.choose(rng).ok_or(GeneratorError::NoRadii)?;
-        let direction = *g
-            .directions
-            .choose(rng)
-            .ok_or(GeneratorError::NoDirections)?;
+        let choices = match &g.first_directions {
+            Some(first) if i == 0 => first,
+            _ => &g.directions,
+        };
+        let direction = *choices.choose(rng).ok_or(GeneratorError::NoDirections)?;
         specs.push(SegmentSpec::Bend {
             radius_d,
             direction_deg: direction.deg(),
@@ -189,8 +190,40 @@ mod tests {
                 .iter()
                 .map(|&(_, d)| Direction(d))
                 .collect(),
+            first_directions: None,
             diameters_mm: None,
         }
+    }
+
+    #[test]
+    fn first_directions_choose_the_first_bend_only() {
+        let up = Direction::NAMED
+            .iter()
+            .find(|&&(name, _)| name == "up")
+            .map(|&(_, d)| Direction(d))
+            .unwrap();
+        let g = GeneratorSpec {
+            first_directions: Some(vec![up]),
+            ..spec()
+        };
+        let mut later_not_up = 0;
+        for seed in 0..20 {
+            let net = generate(&g, 100.0, seed).unwrap();
+            let dirs: Vec<Real> = net
+                .specs
+                .iter()
+                .filter_map(|s| match *s {
+                    SegmentSpec::Bend { direction_deg, .. } => Some(direction_deg),
+                    SegmentSpec::Straight { .. } => None,
+                })
+                .collect();
+            assert_eq!(dirs[0], up.deg(), "seed {seed}");
+            later_not_up += dirs[1..].iter().filter(|&&d| d != up.deg()).count();
+        }
+        assert!(
+            later_not_up > 0,
+            "the other bends still draw from `directions`"
+        );
     }
 
     #[test]

@@ -202,6 +202,9 @@ pub struct GeneratorSpec {
     /// Bend directions to choose from.
     #[serde(default = "default_directions")]
     pub directions: Vec<Direction>,
+    /// Directions to choose the first bend's from, when it should differ from the others'
+    /// (e.g. `["up"]`, so that the second bend is always met climbing); `directions` if absent.
+    pub first_directions: Option<Vec<Direction>>,
     /// Inner diameters to choose from (mm); the scenario's `diameter_mm` when absent.
     pub diameters_mm: Option<Vec<Real>>,
 }

@@ -301,18 +301,22 @@ fn check_generator(file: &str, g: &GeneratorSpec) -> Res<()> {
     for (i, &r) in g.radii_d.iter().enumerate() {
         in_range(file, &format!("generator.radii_d[{i}]"), r, RADIUS_D)?;
     }
-    if g.directions.is_empty() && g.bends.max > 0 {
-        return Err(err(
-            "generator.directions",
-            "must list at least one direction".into(),
-        ));
-    }
-    for (i, d) in g.directions.iter().enumerate() {
-        if !d.deg().is_finite() {
+    let lists = std::iter::once(("directions", &g.directions))
+        .chain(g.first_directions.iter().map(|f| ("first_directions", f)));
+    for (key, directions) in lists {
+        if directions.is_empty() && g.bends.max > 0 {
             return Err(err(
-                &format!("generator.directions[{i}]"),
-                "must be finite".into(),
+                &format!("generator.{key}"),
+                "must list at least one direction".into(),
             ));
+        }
+        for (i, d) in directions.iter().enumerate() {
+            if !d.deg().is_finite() {
+                return Err(err(
+                    &format!("generator.{key}[{i}]"),
+                    "must be finite".into(),
+                ));
+            }
         }
     }
     if let Some(ds) = &g.diameters_mm {
@@ -519,6 +523,14 @@ segments = [
             (
                 "[generator]\nbends = [1, 2]\ndirections = [\"up\", \"north\"]\n",
                 "generator.directions[1]",
+            ),
+            (
+                "[generator]\nbends = [1, 2]\nfirst_directions = []\n",
+                "generator.first_directions",
+            ),
+            (
+                "[generator]\nbends = [1, 2]\nfirst_directions = [\"north\"]\n",
+                "generator.first_directions[0]",
             ),
             (
                 "[generator]\nbends = [1, 2]\ndiameters_mm = [100, 200]\n",

@@ -130,6 +130,9 @@ pub enum Verdict {
     /// The rules took control from the skill with its part undone
     /// ([`handoff::moved_on`]), as the master would.
     Displaced,
+    /// The nose went into a climbing bend with the apex off ([`handoff::climb_missed`]):
+    /// past where the robot can be lined up for it.
+    Misaligned,
     /// [`StretchConfig::max_steps`] passed without an end: cut, not failed.
     TooLong,
 }
@@ -144,7 +147,11 @@ impl Verdict {
     pub fn is_failure(self) -> bool {
         matches!(
             self,
-            Verdict::SlidBack | Verdict::Unclamped | Verdict::Stalled | Verdict::Displaced
+            Verdict::SlidBack
+                | Verdict::Unclamped
+                | Verdict::Stalled
+                | Verdict::Displaced
+                | Verdict::Misaligned
         )
     }
 }
@@ -205,6 +212,9 @@ impl Stretch {
     /// says whether the stretch is over.
     pub fn judge(&mut self, s: &Sensed, at_end: bool, c: &StretchConfig) -> Option<Verdict> {
         self.steps += 1;
+        if handoff::climb_missed(s) {
+            return Some(Verdict::Misaligned);
+        }
         let reached = match &self.bend {
             Some(b) => handoff::handed_over(self.skill, s, b),
             None => false,
@@ -298,6 +308,32 @@ mod tests {
         }
         assert_eq!(last, Some(Verdict::Stalled));
         assert!(Verdict::Stalled.is_failure() && !Verdict::TooLong.is_failure());
+    }
+
+    #[test]
+    fn a_stretch_that_drives_into_a_climbing_bend_unaligned_fails_even_at_its_goal() {
+        let c = StretchConfig::default();
+        let climbing = Bend {
+            climbing: true,
+            ..Bend::level(1, 2.0, 2.3, Vector::Y)
+        };
+        let at = |nose: f32, roll: f32| Sensed {
+            front_roll_error: Some(roll),
+            ..Sensed::straight_at(nose, vec![Bend::level(0, 1.0, 1.3, Vector::Y), climbing])
+        };
+        // An Exit Turn of bend 0 whose tail is through (its goal) with the nose already
+        // 10 cm into the climbing bend 1 and the apex 57° off.
+        let mut exit = Stretch::begin(Skill::ExitTurn, &at(1.6, 1.0), &c);
+        assert_eq!(
+            exit.judge(&at(2.1, 1.0), false, &c),
+            Some(Verdict::Misaligned)
+        );
+        assert!(Verdict::Misaligned.is_failure());
+        let mut lined_up = Stretch::begin(Skill::ExitTurn, &at(1.6, 0.1), &c);
+        assert_eq!(
+            lined_up.judge(&at(2.1, 0.1), false, &c),
+            Some(Verdict::Reached)
+        );
     }
 
     #[test]

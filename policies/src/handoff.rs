@@ -63,6 +63,21 @@ fn climb_aligned(s: &Sensed) -> bool {
             .is_some_and(|e| e.abs() < ALIGN_CLIMB_ABOVE)
 }
 
+/// Whether the nose has gone more than [`RULE_SLACK`] into a climbing bend with the front's
+/// apex more than [`ALIGN_CLIMB_ABOVE`] off inward: past where the rules line the robot up,
+/// so Clamp Drive drives it on into a bend it cannot climb (on development networks every
+/// learned skill that handed over such a robot left it wedged there). A skill episode of
+/// the learning work fails here.
+pub fn climb_missed(s: &Sensed) -> bool {
+    let off = s
+        .front_roll_error
+        .is_some_and(|e| e.abs() > ALIGN_CLIMB_ABOVE);
+    off && s
+        .bends
+        .iter()
+        .any(|b| b.climbing && s.nose_s > b.s_start + RULE_SLACK && s.nose_s < b.s_end)
+}
+
 /// Arclength thresholds of the rules (m), and whether an Enter Turn aligning for a climbing
 /// bend is held until it is done.
 #[derive(Clone, Copy, Debug)]
@@ -442,6 +457,35 @@ mod tests {
             Some(true),
             "Clamp Drive hands a misaligned robot to the alignment"
         );
+    }
+
+    #[test]
+    fn a_robot_gone_into_a_climbing_bend_with_its_apex_off_has_missed_the_alignment() {
+        let climbing = Bend {
+            climbing: true,
+            ..Bend::level(0, 1.0, 1.3, Vector::Y)
+        };
+        let at = |nose: Real, roll: Real| Sensed {
+            front_roll_error: Some(roll),
+            ..Sensed::straight_at(nose, vec![climbing])
+        };
+        assert!(climb_missed(&at(1.1, 1.0)), "into the bend, 57° off");
+        assert!(climb_missed(&at(1.1, -1.0)), "either way");
+        assert!(!climb_missed(&at(1.1, 0.2)), "lined up");
+        assert!(
+            !climb_missed(&at(0.97, 1.0)),
+            "still before the bend: lined up there"
+        );
+        assert!(
+            !climb_missed(&at(1.03, 1.0)),
+            "an alignment may creep a little in"
+        );
+        assert!(!climb_missed(&at(1.4, 1.0)), "the nose through");
+        let level = Sensed {
+            front_roll_error: Some(1.0),
+            ..robot_at(1.1)
+        };
+        assert!(!climb_missed(&level), "a level bend is turned, not climbed");
     }
 
     #[test]

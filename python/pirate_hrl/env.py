@@ -156,7 +156,8 @@ class SkillEnv(_NativeEnv):
         render_mode: str | None = None,
     ) -> None:
         """As :class:`PirateEnv`; ``scenario`` and ``max_steps`` default to the skill's
-        training config (``skill-stretches-long-lead``; a stretch is cut after 400 steps)."""
+        training config (``skill-stretches-long-lead`` and ``skill-stretches-climbing`` on
+        every other task; a stretch is cut after 400 steps)."""
         spec = spec_json(
             "skill",
             scenario=scenario,

@@ -1,27 +1,33 @@
 //! Where an episode ended and which bends it took: what a failing seed reports, and what the
 //! per-bend-kind summary of an evaluation counts.
 
+use crate::scripted::sensing::enters_climbing;
 use pirate_sim::pipe::{direction_name, PipeNetwork, SegmentShape};
 use pirate_sim::scenario::ROBOT_LENGTH_M;
 use rapier3d::math::Real;
 use serde::Serialize;
 
-/// A kind of bend: its direction (relative to the pipe before it) and radius.
+/// A kind of bend: its direction (relative to the pipe before it), radius, and whether it is
+/// entered climbing.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BendKind {
     /// Direction name (`up`, `down`, `left`, `right`) or degrees (`45°`).
     pub direction: String,
     /// Bend radius as a multiple of the pipe's inner diameter.
     pub radius_d: Real,
+    /// Whether the bend is entered climbing, out of steeply rising pipe
+    /// ([`enters_climbing`]): the rules take it by Clamp Drive, over the top.
+    pub climbing: bool,
 }
 
 impl BendKind {
-    /// The label of the kind, e.g. `left 2D`.
+    /// The label of the kind, e.g. `left 2D` or `right 1D climbing`.
     pub fn label(&self) -> String {
         format!(
-            "{} {}D",
+            "{} {}D{}",
             self.direction,
-            (self.radius_d * 100.0).round() / 100.0
+            (self.radius_d * 100.0).round() / 100.0,
+            if self.climbing { " climbing" } else { "" }
         )
     }
 }
@@ -55,6 +61,7 @@ fn bend_kind(net: &PipeNetwork, segment: usize) -> Option<BendKind> {
         SegmentShape::Bend { radius } => Some(BendKind {
             direction: direction_name(seg.direction_deg.unwrap_or(0.0)),
             radius_d: radius / net.diameter,
+            climbing: enters_climbing(seg),
         }),
         SegmentShape::Straight { .. } => None,
     }
@@ -180,5 +187,24 @@ mod tests {
             (t[1].kind.as_str(), t[1].attempts, t[1].passed),
             ("left 2D", 2, 1)
         );
+    }
+
+    #[test]
+    fn a_bend_out_of_a_vertical_climb_is_its_own_kind() {
+        let bend = |direction_deg| SegmentSpec::Bend {
+            radius_d: 1.0,
+            direction_deg,
+        };
+        let st = || SegmentSpec::Straight { length: 1.0 };
+        // Up (into a vertical climb), then right over the top, then right again, level.
+        let n = PipeNetwork::new(
+            0.1,
+            vec![st(), bend(0.0), st(), bend(270.0), st(), bend(270.0), st()],
+        );
+        let labels: Vec<String> = bends_reached(&n, n.length(), true)
+            .iter()
+            .map(|b| b.kind.label())
+            .collect();
+        assert_eq!(labels, ["up 1D", "right 1D climbing", "right 1D"]);
     }
 }

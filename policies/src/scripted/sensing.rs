@@ -4,7 +4,7 @@
 //! network's geometry (where the next bend starts and ends and which way it turns). A learned
 //! policy sees none of this directly; it gets the observation vector only.
 
-use pirate_sim::pipe::{PipeNetwork, SegmentShape};
+use pirate_sim::pipe::{PipeNetwork, PlacedSegment, SegmentShape};
 use pirate_sim::sensors::readings;
 use pirate_sim::world::World;
 use rapier3d::math::{Real, Vector};
@@ -13,6 +13,11 @@ use rapier3d::math::{Real, Vector};
 /// into it rises at more than 53°): a 45° incline is turned like level pipe, which takes it
 /// more often than Clamp Drive does.
 pub const CLIMBING_ABOVE: Real = 0.8;
+
+/// Whether `seg` is entered climbing: the pipe into it rises at more than [`CLIMBING_ABOVE`].
+pub fn enters_climbing(seg: &PlacedSegment) -> bool {
+    (seg.pose.rotation * Vector::X).z > CLIMBING_ABOVE
+}
 
 /// A bend of the network, as the experts plan around it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -57,7 +62,7 @@ pub fn bends(network: &PipeNetwork) -> Vec<Bend> {
             s_start: seg.s_start,
             s_end: seg.s_end(),
             inward: seg.pose.rotation * Vector::Z,
-            climbing: (seg.pose.rotation * Vector::X).z > CLIMBING_ABOVE,
+            climbing: enters_climbing(seg),
         })
         .collect()
 }

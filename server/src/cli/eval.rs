@@ -199,6 +199,7 @@ mod tests {
         BendKind {
             direction: "left".into(),
             radius_d: 1.0,
+            climbing: false,
         }
     }
 

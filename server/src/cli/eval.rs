@@ -147,13 +147,19 @@ fn report_table(report: &EvalReport, timing: &Timing) -> String {
     }
     let tally = report.bend_tally();
     if !tally.is_empty() {
+        let w = tally
+            .iter()
+            .map(|t| t.kind.chars().count())
+            .chain([14])
+            .max()
+            .unwrap_or(14);
         out.push_str(&format!(
-            "\n{:<14}  {:>8}  {:>6}  {:>7}\n",
+            "\n{:<w$}  {:>8}  {:>6}  {:>7}\n",
             "BEND KIND", "ATTEMPTS", "PASSED", "RATE"
         ));
         for t in &tally {
             out.push_str(&format!(
-                "{:<14}  {:>8}  {:>6}  {:>6.1}%\n",
+                "{:<w$}  {:>8}  {:>6}  {:>6.1}%\n",
                 t.kind,
                 t.attempts,
                 t.passed,
@@ -286,6 +292,21 @@ mod tests {
         );
         assert!(
             text.contains("left 1D                2       1    50.0%"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn a_long_bend_kind_widens_its_column() {
+        let (mut report, timing) = fake();
+        for e in &mut report.episodes {
+            for b in &mut e.bends {
+                b.kind.climbing = true;
+            }
+        }
+        let text = report_table(&report, &timing);
+        assert!(
+            text.contains("BEND KIND         ATTEMPTS  PASSED     RATE\nleft 1D climbing         2       1    50.0%"),
             "{text}"
         );
     }

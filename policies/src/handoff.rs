@@ -63,19 +63,23 @@ fn climb_aligned(s: &Sensed) -> bool {
             .is_some_and(|e| e.abs() < ALIGN_CLIMB_ABOVE)
 }
 
+/// Whether the front's apex is more than [`ALIGN_CLIMB_ABOVE`] off inward for the bend ahead:
+/// too far for Clamp Drive to take a climbing bend.
+fn apex_off(s: &Sensed) -> bool {
+    s.front_roll_error
+        .is_some_and(|e| e.abs() > ALIGN_CLIMB_ABOVE)
+}
+
 /// Whether the nose has gone more than [`RULE_SLACK`] into a climbing bend with the front's
 /// apex more than [`ALIGN_CLIMB_ABOVE`] off inward: past where the rules line the robot up,
 /// so Clamp Drive drives it on into a bend it cannot climb (on development networks every
 /// learned skill that handed over such a robot left it wedged there). A skill episode of
 /// the learning work fails here.
 pub fn climb_missed(s: &Sensed) -> bool {
-    let off = s
-        .front_roll_error
-        .is_some_and(|e| e.abs() > ALIGN_CLIMB_ABOVE);
-    off && s
-        .bends
-        .iter()
-        .any(|b| b.climbing && s.nose_s > b.s_start + RULE_SLACK && s.nose_s < b.s_end)
+    apex_off(s)
+        && s.bends
+            .iter()
+            .any(|b| b.climbing && s.nose_s > b.s_start + RULE_SLACK && s.nose_s < b.s_end)
 }
 
 /// Arclength thresholds of the rules (m), and whether an Enter Turn aligning for a climbing
@@ -182,8 +186,7 @@ impl Thresholds {
         let misaligned = if self.aligning {
             !climb_aligned(s)
         } else {
-            s.front_roll_error
-                .is_some_and(|e| e.abs() > ALIGN_CLIMB_ABOVE)
+            apex_off(s)
         };
         near && misaligned
     }

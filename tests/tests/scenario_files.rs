@@ -1,6 +1,7 @@
 //! Every bundled scenario file builds valid networks; every broken fixture fails with an
 //! error naming the file and the field.
 
+use pirate_policies::scripted::sensing::enters_climbing;
 use pirate_sim::pipe::{PipeNetwork, SegmentShape};
 use pirate_sim::scenario::{self, find_self_overlap, Scenario, ScenarioError, ROBOT_LENGTH_M};
 use pirate_tests::repo;
@@ -119,19 +120,12 @@ fn the_climbing_skill_networks_meet_their_second_bend_out_of_a_vertical_climb() 
     let sc = scenario::find("skill-stretches-climbing").unwrap();
     for seed in 0..SEEDS {
         let net = sc.network(seed);
-        let entry_z: Vec<f32> = net
-            .bends()
-            .map(|(_, b)| (b.pose.rotation * Vector::X).z)
-            .collect();
-        assert!(entry_z.len() >= 2, "seed {seed}: {} bends", entry_z.len());
+        let climbing: Vec<bool> = net.bends().map(|(_, b)| enters_climbing(b)).collect();
+        assert!(climbing.len() >= 2, "seed {seed}: {} bends", climbing.len());
+        assert!(!climbing[0], "seed {seed}: the first bend starts level");
         assert!(
-            entry_z[0].abs() < 1e-4,
-            "seed {seed}: the first bend starts level"
-        );
-        assert!(
-            entry_z[1] > 0.999,
-            "seed {seed}: the second bend is entered climbing ({})",
-            entry_z[1]
+            climbing[1],
+            "seed {seed}: the second bend is entered climbing"
         );
     }
 }

@@ -150,9 +150,7 @@ fn report_table(report: &EvalReport, timing: &Timing) -> String {
         let w = tally
             .iter()
             .map(|t| t.kind.chars().count())
-            .chain([14])
-            .max()
-            .unwrap_or(14);
+            .fold(14, usize::max);
         out.push_str(&format!(
             "\n{:<w$}  {:>8}  {:>6}  {:>7}\n",
             "BEND KIND", "ATTEMPTS", "PASSED", "RATE"

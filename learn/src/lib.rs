@@ -12,6 +12,7 @@ pub mod curve;
 pub mod env;
 pub mod error;
 pub mod export;
+pub mod heap;
 pub mod hold;
 pub mod hosted;
 pub mod imitation;

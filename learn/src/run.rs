@@ -15,6 +15,7 @@ use super::curve::{self, CurveRow, CurveWriter, CURVE_FILE};
 use super::env::{MasterEnv, PipeEnv, TrainEnv};
 use super::error::{create_dir, write_file, write_pretty_json, Fallible, LearnError};
 use super::export;
+use super::heap;
 use super::hold;
 use super::hosted::HostedSkillEnv;
 use super::imitation;
@@ -291,8 +292,10 @@ impl Run for SimulTrainer {
 }
 
 /// A run for `config`, resumed from `run_dir` if it holds a checkpoint; also returns the
-/// wall time trained so far.
+/// wall time trained so far. Sets the heap to keep the buffers each update frees
+/// ([`heap::keep_freed_memory`]).
 pub fn trainer(config: &TrainConfig, run_dir: &Path) -> Fallible<(Box<dyn Run>, f64)> {
+    heap::keep_freed_memory();
     let depth = depth_size(config).map(|d| (d.width, d.height));
     let resume = checkpoint::exists(run_dir);
     if config.regime == Regime::HrlSimul {

@@ -176,7 +176,7 @@ class MasterEnv(_NativeEnv):
     clamp-drive, enter-turn, exit-turn); the chosen skill runs 30 control steps, or fewer if
     it says it is done or the episode ends, and the reward is the sum over them. Scenario and
     step limit default to the HRL VISUAL master's training config (``dynamic-5-junction``,
-    4000 control steps). ``info["skill"]`` names the skill that ran."""
+    6000 control steps, robot frame). ``info["skill"]`` names the skill that ran."""
 
     def __init__(
         self,

@@ -16,6 +16,8 @@ from conftest import evaluate
 
 import pirate_hrl
 
+KINEMATIC_ROBOT_LEN = pirate_hrl.spaces.KINEMATIC_ROBOT_LEN
+
 TRAINING = {
     "command": "python -m pytest python/tests/test_export.py",
     "seed": 1,
@@ -78,16 +80,19 @@ def test_flat_export_is_an_agent_of_pirate_eval(models_dir: Path) -> None:
 
 def test_exported_skills_and_master_drive(models_dir: Path) -> None:
     skill = pirate_hrl.export_onnx(
-        Gaussian(90 + 16 * 16),
+        Gaussian(KINEMATIC_ROBOT_LEN + 16 * 16),
         models_dir / "tiny-enter-turn.onnx",
-        card=_card(role="skill", skill="enter-turn", state_set="visual", depth={"width": 16, "height": 16}),
+        card=_card(
+            role="skill", skill="enter-turn", state_set="visual", frame="robot", depth={"width": 16, "height": 16}
+        ),
     )
     master = pirate_hrl.export_onnx(
-        Logits(90),
+        Logits(KINEMATIC_ROBOT_LEN),
         models_dir / "tiny-master",
         card=_card(
             role="master",
             state_set="kinematic",
+            frame="robot",
             skills={"clamp-drive": "scripted", "enter-turn": "tiny-enter-turn", "exit-turn": "scripted"},
         ),
     )
@@ -107,9 +112,9 @@ def test_exported_skills_and_master_drive(models_dir: Path) -> None:
 
 def test_skill_models_must_fit_their_slot_and_the_env(models_dir: Path) -> None:
     pirate_hrl.export_onnx(
-        Gaussian(1114),
+        Gaussian(KINEMATIC_ROBOT_LEN + 32 * 32),
         models_dir / "visual-clamp",
-        card=_card(role="skill", skill="clamp-drive", state_set="visual"),
+        card=_card(role="skill", skill="clamp-drive", state_set="visual", frame="robot"),
     )
     with pytest.raises(ValueError, match="is a clamp-drive skill, not enter-turn"):
         pirate_hrl.make_master(["scripted", "visual-clamp", "scripted"], "visual", models_dir=models_dir)

@@ -26,6 +26,7 @@ use crate::handoff;
 use crate::policy::{Command, Context, Policy, PolicyError};
 use crate::skill::Skill;
 use rapier3d::math::Real;
+use std::f32::consts::{PI, TAU};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Phase {
@@ -60,6 +61,21 @@ fn lined_up(st: &State, s: &Sensed) -> bool {
     s.bends
         .get(st.bend)
         .is_some_and(|b| handoff::goal_reached(Skill::EnterTurn, s, b))
+}
+
+/// The J3 that turns the front V's apex on by `roll_error` from `j3`, inside J3's range (±π):
+/// where the short way round would pass the end of the range, the long way. A set-point
+/// beyond it would stop at the end, where the measured angle flips sign, so that the next
+/// hold sends J3 back round the other way.
+fn rotation_target(j3: Real, roll_error: Real) -> Real {
+    let target = j3 - roll_error;
+    if target > PI {
+        target - TAU
+    } else if target < -PI {
+        target + TAU
+    } else {
+        target
+    }
 }
 
 /// The phase after this step's, if it changes; `outer_clamp` is J1's clamp angle in this pipe.
@@ -126,7 +142,7 @@ impl Policy for EnterTurn {
             next_phase(&st, self.target_j3, j.clamp().0, &s)
         };
         if st.advance(ctx, &s, next) && st.phase == Phase::Rotate {
-            self.target_j3 = s.joints[2] - s.front_roll_error.unwrap_or(0.0);
+            self.target_j3 = rotation_target(s.joints[2], s.front_roll_error.unwrap_or(0.0));
         }
         let (outer_hold, inner_hold) = j.hold();
         let q = &s.joints;
@@ -161,5 +177,25 @@ impl Policy for EnterTurn {
 
     fn done(&self, ctx: &Context) -> bool {
         super::rule_moves_on(ctx, Skill::EnterTurn)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_rotation_past_the_end_of_j3s_range_goes_the_other_way_round() {
+        let deg = Real::to_radians;
+        let past = rotation_target(deg(58.0), deg(-125.0));
+        assert!((past - deg(-177.0)).abs() < 1e-4, "{}", past.to_degrees());
+        let back = rotation_target(deg(-58.0), deg(125.0));
+        assert!((back - deg(177.0)).abs() < 1e-4, "{}", back.to_degrees());
+        assert_eq!(
+            rotation_target(0.3, 0.2),
+            0.3 - 0.2,
+            "within range: the short way"
+        );
+        assert_eq!(rotation_target(0.0, PI), -PI, "the end itself is in range");
     }
 }

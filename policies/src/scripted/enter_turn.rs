@@ -25,8 +25,9 @@ use super::{
 use crate::handoff;
 use crate::policy::{Command, Context, Policy, PolicyError};
 use crate::skill::Skill;
+use pirate_sim::robot::actuators::wrap_angle;
 use rapier3d::math::Real;
-use std::f32::consts::{PI, TAU};
+use std::f32::consts::PI;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Phase {
@@ -69,10 +70,8 @@ fn lined_up(st: &State, s: &Sensed) -> bool {
 /// hold sends J3 back round the other way.
 fn rotation_target(j3: Real, roll_error: Real) -> Real {
     let target = j3 - roll_error;
-    if target > PI {
-        target - TAU
-    } else if target < -PI {
-        target + TAU
+    if target.abs() > PI {
+        wrap_angle(target)
     } else {
         target
     }

@@ -128,7 +128,8 @@ pub enum Verdict {
     /// No progress for [`StretchConfig::stall_steps`].
     Stalled,
     /// The rules took control from the skill with its part undone
-    /// ([`handoff::moved_on`]), as the master would.
+    /// ([`handoff::moved_on`]), as the master would, or from a Clamp Drive that turned the
+    /// apex off a climbing bend it began lined up for ([`handoff::realigning`]).
     Displaced,
     /// The nose went into a climbing bend with the apex off ([`handoff::climb_missed`]):
     /// past where the robot can be lined up for it.
@@ -167,6 +168,9 @@ pub struct Stretch {
     since_gain: u32,
     gain_from: f32,
     potential: f32,
+    /// The climbing bend a Clamp Drive stretch began lined up for
+    /// ([`handoff::lined_up_for_climb`]).
+    lined_up_for: Option<usize>,
 }
 
 /// The shaping potential Φ of state `s` under `c`.
@@ -191,6 +195,9 @@ impl Stretch {
             since_gain: 0,
             gain_from: s.nose_s,
             potential: potential(s, c),
+            lined_up_for: (skill == Skill::ClampDrive)
+                .then(|| handoff::lined_up_for_climb(s))
+                .flatten(),
         }
     }
 
@@ -208,6 +215,14 @@ impl Stretch {
         self.bend.as_ref()
     }
 
+    /// Whether a Clamp Drive that began lined up for a climbing bend hands it back to an
+    /// alignment in `s`: it turned the apex off itself, which would loop between the two
+    /// skills in a task.
+    fn turned_apex_off(&self, s: &Sensed) -> bool {
+        self.lined_up_for
+            .is_some_and(|bend| handoff::realigning(s, bend))
+    }
+
     /// Counts one step that led to state `s` (`at_end`: the env reached its end point) and
     /// says whether the stretch is over.
     pub fn judge(&mut self, s: &Sensed, at_end: bool, c: &StretchConfig) -> Option<Verdict> {
@@ -223,6 +238,7 @@ impl Stretch {
             return Some(Verdict::Reached);
         }
         match handoff::moved_on(self.skill, s, self.bend.as_ref()) {
+            Some(true) if self.turned_apex_off(s) => return Some(Verdict::Displaced),
             Some(true) => return Some(Verdict::Reached),
             Some(false) => return Some(Verdict::Displaced),
             None => {}
@@ -313,13 +329,13 @@ mod tests {
     #[test]
     fn a_stretch_that_drives_into_a_climbing_bend_unaligned_fails_even_at_its_goal() {
         let c = StretchConfig::default();
-        let climbing = Bend {
-            climbing: true,
-            ..Bend::level(1, 2.0, 2.3, Vector::Y)
-        };
-        let at = |nose: f32, roll: f32| Sensed {
-            front_roll_error: Some(roll),
-            ..Sensed::straight_at(nose, vec![Bend::level(0, 1.0, 1.3, Vector::Y), climbing])
+        let climbing = Bend::climb(1, 2.0, 2.3, Vector::Y);
+        let at = |nose: f32, roll: f32| {
+            Sensed::straight_rolled_at(
+                nose,
+                roll,
+                vec![Bend::level(0, 1.0, 1.3, Vector::Y), climbing],
+            )
         };
         // An Exit Turn of bend 0 whose tail is through (its goal) with the nose already
         // 10 cm into the climbing bend 1 and the apex 57° off.
@@ -333,6 +349,25 @@ mod tests {
         assert_eq!(
             lined_up.judge(&at(2.1, 0.1), false, &c),
             Some(Verdict::Reached)
+        );
+    }
+
+    #[test]
+    fn a_clamp_drive_that_turns_the_apex_off_a_climbing_bend_it_began_lined_up_for_fails() {
+        let c = StretchConfig::default();
+        let climbing = Bend::climb(0, 1.0, 1.3, Vector::Y);
+        let at = |nose: f32, roll: f32| Sensed::straight_rolled_at(nose, roll, vec![climbing]);
+        let mut turned_off = Stretch::begin(Skill::ClampDrive, &at(0.9, 0.1), &c);
+        assert_eq!(
+            turned_off.judge(&at(0.97, 1.0), false, &c),
+            Some(Verdict::Displaced),
+            "the rules would line it up again, and it would turn off again"
+        );
+        let mut arrived_off = Stretch::begin(Skill::ClampDrive, &at(0.9, 1.0), &c);
+        assert_eq!(
+            arrived_off.judge(&at(0.97, 1.0), false, &c),
+            Some(Verdict::Reached),
+            "it brought a robot that was off to the alignment"
         );
     }
 

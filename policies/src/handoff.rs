@@ -82,6 +82,25 @@ pub fn climb_missed(s: &Sensed) -> bool {
             .any(|b| b.climbing && s.nose_s > b.s_start + RULE_SLACK && s.nose_s < b.s_end)
 }
 
+/// The climbing bend the front is heading into, if its apex is lined up for it (within
+/// [`ALIGN_CLIMB_ABOVE`] of inward): a Clamp Drive that starts here has nothing to turn.
+pub fn lined_up_for_climb(s: &Sensed) -> Option<usize> {
+    s.bends
+        .iter()
+        .find(|b| b.s_end > s.module_s[2])
+        .filter(|b| b.climbing && !apex_off(s))
+        .map(|b| b.index)
+}
+
+/// Whether the rules call an Enter Turn to line the robot up again for climbing bend
+/// `bend` (its index): a Clamp Drive that began lined up for it ([`lined_up_for_climb`]) and
+/// hands over here has turned the apex off itself, its part undone.
+pub fn realigning(s: &Sensed, bend: usize) -> bool {
+    apex_off(s)
+        && focus(s).is_some_and(|f| f.index == bend && f.climbing)
+        && rule(s) == Skill::EnterTurn
+}
+
 /// Arclength thresholds of the rules (m), and whether an Enter Turn aligning for a climbing
 /// bend is held until it is done.
 #[derive(Clone, Copy, Debug)]
@@ -320,14 +339,8 @@ mod tests {
 
     #[test]
     fn an_alignment_for_a_climbing_bend_holds_while_the_nose_jitters_across_its_start() {
-        let climbing = Bend {
-            climbing: true,
-            ..Bend::level(0, 1.0, 1.3, Vector::Y)
-        };
-        let at = |nose: Real| Sensed {
-            front_roll_error: Some(2.4),
-            ..Sensed::straight_at(nose, vec![climbing])
-        };
+        let climbing = Bend::climb(0, 1.0, 1.3, Vector::Y);
+        let at = |nose: Real| Sensed::straight_rolled_at(nose, 2.4, vec![climbing]);
         assert_eq!(
             rule(&at(0.97)),
             Skill::EnterTurn,
@@ -448,10 +461,7 @@ mod tests {
             climbing: true,
             ..bend
         };
-        let misaligned = |nose: Real| Sensed {
-            front_roll_error: Some(2.4),
-            ..Sensed::straight_at(nose, vec![climbing])
-        };
+        let misaligned = |nose: Real| Sensed::straight_rolled_at(nose, 2.4, vec![climbing]);
         let align = |nose| moved_on(Skill::EnterTurn, &misaligned(nose), Some(&climbing));
         assert_eq!(align(0.98), None, "lining up");
         assert_eq!(align(1.08), Some(false), "drove on into the bend unaligned");
@@ -464,14 +474,8 @@ mod tests {
 
     #[test]
     fn a_robot_gone_into_a_climbing_bend_with_its_apex_off_has_missed_the_alignment() {
-        let climbing = Bend {
-            climbing: true,
-            ..Bend::level(0, 1.0, 1.3, Vector::Y)
-        };
-        let at = |nose: Real, roll: Real| Sensed {
-            front_roll_error: Some(roll),
-            ..Sensed::straight_at(nose, vec![climbing])
-        };
+        let climbing = Bend::climb(0, 1.0, 1.3, Vector::Y);
+        let at = |nose: Real, roll: Real| Sensed::straight_rolled_at(nose, roll, vec![climbing]);
         assert!(climb_missed(&at(1.1, 1.0)), "into the bend, 57° off");
         assert!(climb_missed(&at(1.1, -1.0)), "either way");
         assert!(!climb_missed(&at(1.1, 0.2)), "lined up");
@@ -489,6 +493,23 @@ mod tests {
             ..robot_at(1.1)
         };
         assert!(!climb_missed(&level), "a level bend is turned, not climbed");
+    }
+
+    #[test]
+    fn a_clamp_drive_that_turns_the_apex_off_a_climbing_bend_is_told_from_one_that_arrives_so() {
+        let climbing = Bend::climb(0, 1.0, 1.3, Vector::Y);
+        let at = |nose: Real, roll: Real| Sensed::straight_rolled_at(nose, roll, vec![climbing]);
+        assert_eq!(lined_up_for_climb(&at(0.9, 0.1)), Some(0));
+        assert_eq!(lined_up_for_climb(&at(0.9, 1.0)), None, "apex off");
+        let level = Sensed {
+            front_roll_error: Some(0.1),
+            ..robot_at(0.9)
+        };
+        assert_eq!(lined_up_for_climb(&level), None, "a level bend is turned");
+        assert!(realigning(&at(0.97, 1.0), 0), "turned off at the bend");
+        assert!(!realigning(&at(0.97, 0.1), 0), "still lined up");
+        assert!(!realigning(&at(0.8, 1.0), 0), "not yet at the bend");
+        assert!(!realigning(&at(0.97, 1.0), 1), "another bend");
     }
 
     #[test]

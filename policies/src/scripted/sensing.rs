@@ -48,6 +48,14 @@ impl Bend {
             climbing: false,
         }
     }
+
+    /// A climbing bend (out of a vertical section), otherwise as [`Bend::level`].
+    pub fn climb(index: usize, s_start: Real, s_end: Real, inward: Vector) -> Self {
+        Self {
+            climbing: true,
+            ..Self::level(index, s_start, s_end, inward)
+        }
+    }
 }
 
 /// The bends of `network` in travel order.
@@ -213,6 +221,14 @@ impl Sensed {
             clamp_angles: FALLBACK_CLAMP,
             bends,
             front_roll_error: Some(0.0),
+        }
+    }
+
+    /// [`Sensed::straight_at`] with the front's roll error for the bend ahead at `roll` (rad).
+    pub fn straight_rolled_at(nose: Real, roll: Real, bends: Vec<Bend>) -> Self {
+        Self {
+            front_roll_error: Some(roll),
+            ..Self::straight_at(nose, bends)
         }
     }
 

@@ -25,9 +25,13 @@ pub struct TableArgs {
     /// The generator of unseen networks.
     #[arg(long, default_value = "dynamic-5-junction")]
     pub dynamic_scenario: String,
-    /// Unseen networks per agent (seeds 0, 1, …; training never uses seeds below 1000).
+    /// Unseen networks per agent (seeds `first_seed`, `first_seed` + 1, …).
     #[arg(long, default_value_t = 50)]
     pub episodes: u32,
+    /// First seed of the unseen networks: the evaluation seeds of `scenarios/README.md`
+    /// start at 100 (0–99 are for development; training uses 1000 and above).
+    #[arg(long, default_value_t = 100)]
+    pub first_seed: u64,
     /// Sensor-noise levels of the robustness table (× a typical sensor error per channel).
     #[arg(long, value_delimiter = ',', default_value = "1,3")]
     pub noise: Vec<f32>,
@@ -54,12 +58,12 @@ struct Row {
 fn eval(
     scenario: &str,
     agent: &str,
-    episodes: u32,
+    (episodes, first_seed): (u32, u64),
     noise: NoiseConfig,
     threads: usize,
 ) -> anyhow::Result<EvalReport> {
     let sc = scenario::find(scenario).with_context(|| format!("scenario `{scenario}`"))?;
-    evaluate_with_noise(&sc, agent, episodes, 0, threads, noise, |_| {})
+    evaluate_with_noise(&sc, agent, episodes, first_seed, threads, noise, |_| {})
         .with_context(|| format!("evaluating `{agent}` on `{scenario}`"))
 }
 
@@ -77,19 +81,26 @@ fn row(
     );
     Ok(Row {
         agent: agent.to_string(),
-        eval: eval(&a.eval_scenario, agent, 1, noise, threads)?,
-        dynamic: eval(&a.dynamic_scenario, agent, dyn_eps, noise, threads)?,
+        eval: eval(&a.eval_scenario, agent, (1, 0), noise, threads)?,
+        dynamic: eval(
+            &a.dynamic_scenario,
+            agent,
+            (dyn_eps, a.first_seed),
+            noise,
+            threads,
+        )?,
     })
 }
 
 fn table(a: &TableArgs, rows: &[Row], md: &mut String) {
     let _ = writeln!(
         md,
-        "| agent | `{}` distance (m) | `{}` success | `{}` success rate ({} unseen seeds) | mean distance (m) |",
+        "| agent | `{}` distance (m) | `{}` success | `{}` success rate ({} unseen seeds from {}) | mean distance (m) |",
         a.eval_scenario,
         a.eval_scenario,
         a.dynamic_scenario,
-        rows.first().map_or(0, |r| r.dynamic.episodes.len())
+        rows.first().map_or(0, |r| r.dynamic.episodes.len()),
+        a.first_seed
     );
     md.push_str("|---|---|---|---|---|\n");
     for r in rows {
@@ -179,4 +190,40 @@ fn humans(db: &std::path::Path, scenario: &str) -> anyhow::Result<Option<String>
             h.trials, h.best_distance_m, h.mean_distance_m, h.success_rate
         )
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    /// `pirate table`'s arguments alone.
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        table: TableArgs,
+    }
+
+    #[test]
+    fn the_unseen_networks_start_at_the_first_evaluation_seed_unless_told() {
+        let a = Cli::parse_from(["table"]).table;
+        assert_eq!(a.first_seed, 100);
+        let a = Cli::parse_from([
+            "table",
+            "--first-seed",
+            "0",
+            "--eval-scenario",
+            "straight-2m",
+            "--dynamic-scenario",
+            "straight-2m",
+        ])
+        .table;
+        let r = row(&a, "naive-drive", NoiseConfig::default(), 2, 1).expect("the row runs");
+        let seeds: Vec<u64> = r.dynamic.episodes.iter().map(|e| e.seed).collect();
+        assert_eq!(seeds, [0, 1]);
+        assert_eq!(r.eval.episodes.len(), 1, "the evaluation pipe runs once");
+        let mut md = String::new();
+        table(&a, &[r], &mut md);
+        assert!(md.contains("(2 unseen seeds from 0)"), "{md}");
+    }
 }

@@ -20,7 +20,7 @@ pub enum Inner {
     Pipe(PipeEnv),
     /// One skill inside whole tasks run by the scripted agent (a skill config with
     /// `env.within`), one stretch per episode with `env.stretch`.
-    Hosted(HostedSkillEnv),
+    Hosted(Box<HostedSkillEnv>),
     /// A master's decision process over three skills.
     Master(MasterEnv),
     /// HRL SIMUL's robot under the skill each step names.
@@ -32,7 +32,7 @@ impl Inner {
     fn environment(&mut self) -> &mut dyn Environment<Action = [f32]> {
         match self {
             Self::Pipe(e) => e,
-            Self::Hosted(e) => e,
+            Self::Hosted(e) => e.as_mut(),
             Self::Master(e) => e,
             Self::Simul(e) => e,
         }

@@ -153,7 +153,7 @@ impl EnvSpec {
                 Inner::Simul(SimulEnv::new(scenarios, &config)?),
                 ActionKind::SkillAndAction,
             ),
-            (_, Some(env)) => (Inner::Hosted(env), ActionKind::Continuous),
+            (_, Some(env)) => (Inner::Hosted(Box::new(env)), ActionKind::Continuous),
             (Kind::Flat | Kind::Skill, None) => {
                 let env = PipeEnv::new(scenarios, &config, self.skill)?;
                 (Inner::Pipe(env), ActionKind::Continuous)

@@ -85,9 +85,7 @@ pub fn climb_missed(s: &Sensed) -> bool {
 /// The climbing bend the front is heading into, if its apex is lined up for it (within
 /// [`ALIGN_CLIMB_ABOVE`] of inward): a Clamp Drive that starts here has nothing to turn.
 pub fn lined_up_for_climb(s: &Sensed) -> Option<usize> {
-    s.bends
-        .iter()
-        .find(|b| b.s_end > s.module_s[2])
+    s.bend_ahead_of_front()
         .filter(|b| b.climbing && !apex_off(s))
         .map(|b| b.index)
 }

@@ -58,6 +58,12 @@ impl Bend {
     }
 }
 
+/// The first of `bends` that does not end behind arclength `s` (m): for M3's `s`, the bend
+/// the front is heading into.
+fn bend_ahead_of(bends: &[Bend], s: Real) -> Option<&Bend> {
+    bends.iter().find(|b| b.s_end > s)
+}
+
 /// The bends of `network` in travel order.
 pub fn bends(network: &PipeNetwork) -> Vec<Bend> {
     network
@@ -117,10 +123,7 @@ pub fn sense(world: &World) -> Sensed {
     let pressed = forces.map(|f| f > readings::CONTACT_THRESHOLD_N);
     let bends = bends(net);
     let clamp_angles = clamp_angles(world);
-    let front_roll_error = bends
-        .iter()
-        .find(|b| b.s_end > module_s[2])
-        .map(|b| roll_error(world, b));
+    let front_roll_error = bend_ahead_of(&bends, module_s[2]).map(|b| roll_error(world, b));
     Sensed {
         module_s,
         nose_s,
@@ -230,6 +233,11 @@ impl Sensed {
             front_roll_error: Some(roll),
             ..Self::straight_at(nose, bends)
         }
+    }
+
+    /// The bend the front is heading into, the one [`Sensed::front_roll_error`] is for.
+    pub fn bend_ahead_of_front(&self) -> Option<&Bend> {
+        bend_ahead_of(&self.bends, self.module_s[2])
     }
 
     /// The first bend the tail has not yet cleared by `margin` metres.

@@ -58,7 +58,8 @@ struct Row {
 fn eval(
     scenario: &str,
     agent: &str,
-    (episodes, first_seed): (u32, u64),
+    episodes: u32,
+    first_seed: u64,
     noise: NoiseConfig,
     threads: usize,
 ) -> anyhow::Result<EvalReport> {
@@ -81,11 +82,12 @@ fn row(
     );
     Ok(Row {
         agent: agent.to_string(),
-        eval: eval(&a.eval_scenario, agent, (1, 0), noise, threads)?,
+        eval: eval(&a.eval_scenario, agent, 1, 0, noise, threads)?,
         dynamic: eval(
             &a.dynamic_scenario,
             agent,
-            (dyn_eps, a.first_seed),
+            dyn_eps,
+            a.first_seed,
             noise,
             threads,
         )?,

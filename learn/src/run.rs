@@ -299,10 +299,14 @@ pub fn trainer(config: &TrainConfig, run_dir: &Path) -> Fallible<(Box<dyn Run>, 
     let depth = depth_size(config).map(|d| (d.width, d.height));
     let resume = checkpoint::exists(run_dir);
     if config.regime == Regime::HrlSimul {
-        let mut t = SimulTrainer::new(config.clone(), &env_config(config), depth)?;
+        let env = env_config(config);
+        let mut t = SimulTrainer::new(config.clone(), &env, depth)?;
         let wall = if resume {
             simul::load(&mut t, run_dir)?
         } else {
+            if config.net.start_holding {
+                t.start_holding(&env.robot)?;
+            }
             0.0
         };
         return Ok((Box::new(t), wall));
@@ -326,7 +330,8 @@ pub fn trainer(config: &TrainConfig, run_dir: &Path) -> Fallible<(Box<dyn Run>, 
 }
 
 /// The control modes whose posture a fresh policy starts holding (`net.start_holding`): the
-/// skill's, or Table I's for a flat policy; none for a master.
+/// skill's, or Table I's for a flat policy; none for a master (HRL SIMUL starts each of its
+/// skills on its own, [`SimulTrainer::start_holding`]).
 fn held_modes(config: &TrainConfig) -> Option<[ControlMode; NUM_ACTUATORS]> {
     if !config.net.start_holding {
         return None;

@@ -15,12 +15,14 @@ use super::checkpoint::{self, Tensors};
 use super::config::TrainConfig;
 use super::env::{ActionSpace, SimulEnv, TrainEnv};
 use super::error::Fallible;
+use super::hold;
 use super::learner::{gae, Batch, Learner, LossParts};
 use super::normalizer::Normalizer;
 use super::ppo::{Progress, UpdateStats};
 use super::vec_env::{SlotState, VecEnv};
 use pirate_policies::executor::OPTION_STEPS;
 use pirate_policies::skill::Skill;
+use pirate_sim::robot::RobotParams;
 
 /// A master decision whose option is still running in one env.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -132,6 +134,16 @@ impl SimulTrainer {
             master_seqs: vec![MasterSeq::default(); n],
             config,
         })
+    }
+
+    /// Starts each fresh skill at "hold still" under its own Table II modes
+    /// ([`hold::start_at`]), for `net.start_holding`; the master keeps its uniform start.
+    pub fn start_holding(&mut self, robot: &RobotParams) -> Fallible<()> {
+        for (skill, learner) in Skill::ALL.iter().zip(self.skills.iter_mut()) {
+            let action = hold::hold_action(&skill.modes(), self.envs.obs(), robot);
+            hold::start_at(learner, &action)?;
+        }
+        Ok(())
     }
 
     /// Opens an option in every env that needs a decision.
@@ -453,6 +465,31 @@ branch = [16]
         {
             assert_eq!(t.learners()[k].0, *name);
         }
+    }
+
+    #[test]
+    fn holding_skills_start_at_the_posture_their_modes_hold() {
+        let mut t = trainer();
+        let robot = env_config(&t.config).robot;
+        let bias = |l: &Learner| -> Vec<f32> {
+            l.net.params.vars()["pi_out.bias"]
+                .as_tensor()
+                .to_vec1::<f32>()
+                .unwrap()
+        };
+        assert!(
+            bias(&t.skills[0]).iter().all(|b| *b == 0.0),
+            "fresh heads start at 0"
+        );
+        t.start_holding(&robot).unwrap();
+        let mut bent = 0;
+        for (skill, learner) in Skill::ALL.iter().zip(&t.skills) {
+            let hold = hold::hold_action(&skill.modes(), t.envs.obs(), &robot);
+            bent += usize::from(hold.iter().any(|a| a.abs() > 0.1));
+            assert_eq!(bias(learner), hold, "{skill:?}");
+        }
+        // Clamp Drive bends its Vs in velocity mode (hold = 0); both turns hold J2 in position.
+        assert_eq!(bent, 2, "the turn skills hold the clamped start posture");
     }
 
     #[test]

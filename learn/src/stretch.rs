@@ -37,10 +37,16 @@ pub struct StretchConfig {
     /// Failure when the robot has not held on to the wall ([`Sensed::holds`]) for this many
     /// steps in a row.
     pub unclamped_steps: u32,
-    /// Failure when the nose has not gained [`StretchConfig::stall_m`] for this many steps.
+    /// Failure when for this many steps neither the nose has gained
+    /// [`StretchConfig::stall_m`] nor the alignment ([`alignment`]) has gained
+    /// [`StretchConfig::stall_alignment`] on its best.
     pub stall_steps: u32,
-    /// The gain that counts as progress for `stall_steps` (m).
+    /// The nose's gain that counts as progress for `stall_steps` (m).
     pub stall_m: f32,
+    /// The alignment's gain on its best that counts as progress for `stall_steps`: a
+    /// half-turn lining up (J3 round, re-clamp, the rear round) keeps the nose still for
+    /// longer than `stall_steps` without having stalled.
+    pub stall_alignment: f32,
     /// Weight of the roll potential: `1 − |roll error| / π` of the front V's bending plane
     /// against the plane the bend ahead needs (Enter Turn's J3 rotation gets a gradient).
     pub roll_weight: f32,
@@ -66,6 +72,7 @@ impl Default for StretchConfig {
             unclamped_steps: 60,
             stall_steps: 200,
             stall_m: 0.01,
+            stall_alignment: 0.05,
             roll_weight: 0.0,
             clamp_weight: 0.0,
             in_line_weight: 0.0,
@@ -87,6 +94,10 @@ impl StretchConfig {
                     && self.clamp_weight.is_finite()
                     && self.in_line_weight.is_finite(),
                 "`env.stretch.roll_weight`, `clamp_weight` and `in_line_weight` must be finite",
+            ),
+            (
+                self.stall_alignment.is_finite() && self.stall_alignment > 0.0,
+                "`env.stretch.stall_alignment` must be positive",
             ),
             (
                 self.failure_penalty.is_finite(),
@@ -131,8 +142,8 @@ pub enum Verdict {
     /// ([`handoff::moved_on`]), as the master would, or from a Clamp Drive that turned the
     /// apex off a climbing bend it began lined up for ([`handoff::realigning`]).
     Displaced,
-    /// The nose went into a climbing bend with the apex off ([`handoff::climb_missed`]):
-    /// past where the robot can be lined up for it.
+    /// The nose went into a bend lined up the wrong way for it
+    /// ([`handoff::entered_misaligned`]): past where the robot can be lined up for it.
     Misaligned,
     /// [`StretchConfig::max_steps`] passed without an end: cut, not failed.
     TooLong,
@@ -167,19 +178,34 @@ pub struct Stretch {
     unclamped: u32,
     since_gain: u32,
     gain_from: f32,
+    best_alignment: f32,
     potential: f32,
     /// The climbing bend a Clamp Drive stretch began lined up for
     /// ([`handoff::lined_up_for_climb`]).
     lined_up_for: Option<usize>,
 }
 
+/// The roll and in-line terms of state `s`: `1 − |roll error| / π` of the front V's bending
+/// plane against the plane the bend ahead needs (0 without one), and that times
+/// `1 − |J3| / π`.
+fn roll_terms(s: &Sensed) -> (f32, f32) {
+    use std::f32::consts::PI;
+    let roll = s.front_roll_error.map_or(0.0, |e| 1.0 - e.abs() / PI);
+    (roll, roll * (1.0 - s.joints[2].abs().min(PI) / PI))
+}
+
+/// How far the robot is lined up for the bend ahead, in [0, 2]: the roll and in-line terms
+/// summed. Turning the front round raises the first, bringing the rear round after it the
+/// second, so every phase of a lining up that moves a joint raises it.
+pub fn alignment(s: &Sensed) -> f32 {
+    let (roll, in_line) = roll_terms(s);
+    roll + in_line
+}
+
 /// The shaping potential Φ of state `s` under `c`.
 pub fn potential(s: &Sensed, c: &StretchConfig) -> f32 {
-    let roll = s
-        .front_roll_error
-        .map_or(0.0, |e| 1.0 - e.abs() / std::f32::consts::PI);
+    let (roll, in_line) = roll_terms(s);
     let clamped = s.clamped.iter().filter(|v| **v).count() as f32;
-    let in_line = roll * (1.0 - s.joints[2].abs().min(std::f32::consts::PI) / std::f32::consts::PI);
     c.roll_weight * roll + c.clamp_weight * clamped + c.in_line_weight * in_line
 }
 
@@ -194,6 +220,7 @@ impl Stretch {
             unclamped: 0,
             since_gain: 0,
             gain_from: s.nose_s,
+            best_alignment: alignment(s),
             potential: potential(s, c),
             lined_up_for: (skill == Skill::ClampDrive)
                 .then(|| handoff::lined_up_for_climb(s))
@@ -227,7 +254,7 @@ impl Stretch {
     /// says whether the stretch is over.
     pub fn judge(&mut self, s: &Sensed, at_end: bool, c: &StretchConfig) -> Option<Verdict> {
         self.steps += 1;
-        if handoff::climb_missed(s) {
+        if handoff::entered_misaligned(s) {
             return Some(Verdict::Misaligned);
         }
         let reached = match &self.bend {
@@ -251,8 +278,12 @@ impl Stretch {
         if self.unclamped >= c.unclamped_steps {
             return Some(Verdict::Unclamped);
         }
+        let aligned = alignment(s);
         if s.nose_s >= self.gain_from + c.stall_m {
             self.gain_from = s.nose_s;
+            self.since_gain = 0;
+        } else if aligned >= self.best_alignment + c.stall_alignment {
+            self.best_alignment = aligned;
             self.since_gain = 0;
         } else {
             self.since_gain += 1;
@@ -324,6 +355,61 @@ mod tests {
         }
         assert_eq!(last, Some(Verdict::Stalled));
         assert!(Verdict::Stalled.is_failure() && !Verdict::TooLong.is_failure());
+    }
+
+    #[test]
+    fn a_half_turn_lining_up_is_progress_and_holding_half_turned_is_not() {
+        use std::f32::consts::PI;
+        let c = StretchConfig::default();
+        let bends = vec![Bend::level(0, 1.0, 1.3, Vector::Y)];
+        let posed = |roll: f32, j3: f32| {
+            let mut s = Sensed::straight_rolled_at(0.97, roll, bends.clone());
+            s.joints[2] = j3;
+            s
+        };
+        // The scripted half-turn: the front round (J3 to 3.0), a re-clamp that moves
+        // nothing, the rear round (J3 back to 0): longer than `stall_steps` with the nose still.
+        let n = c.stall_steps / 2;
+        let path: Vec<Sensed> = (0..=n)
+            .map(|k| {
+                let f = k as f32 / n as f32;
+                posed(PI - 0.1 - 3.0 * f, 3.0 * f)
+            })
+            .chain((0..n).map(|_| posed(0.04, 3.0)))
+            .chain((0..=n).map(|k| posed(0.04, 3.0 * (1.0 - k as f32 / n as f32))))
+            .collect();
+        let mut turn = Stretch::begin(Skill::EnterTurn, &path[0], &c);
+        for (k, s) in path.iter().enumerate().skip(1) {
+            assert_eq!(turn.judge(s, false, &c), None, "step {k} of the lining up");
+        }
+        let mut held = Stretch::begin(Skill::EnterTurn, &posed(2.3, 0.8), &c);
+        let last = (0..c.stall_steps)
+            .map(|_| held.judge(&posed(2.3, 0.8), false, &c))
+            .last()
+            .flatten();
+        assert_eq!(
+            last,
+            Some(Verdict::Stalled),
+            "clamped half-turned, going nowhere"
+        );
+    }
+
+    #[test]
+    fn a_turn_into_a_level_bend_with_the_apex_inside_fails() {
+        let c = StretchConfig::default();
+        let at =
+            |nose: f32, roll: f32| Sensed::straight_rolled_at(nose, roll, vec![at(0.0).bends[0]]);
+        let mut inside = Stretch::begin(Skill::EnterTurn, &at(0.97, 3.0), &c);
+        assert_eq!(
+            inside.judge(&at(1.1, 3.0), false, &c),
+            Some(Verdict::Misaligned)
+        );
+        let mut outside = Stretch::begin(Skill::EnterTurn, &at(0.97, 0.5), &c);
+        assert_eq!(
+            outside.judge(&at(1.1, 0.5), false, &c),
+            None,
+            "29° off its outside"
+        );
     }
 
     #[test]

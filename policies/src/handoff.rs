@@ -70,16 +70,31 @@ fn apex_off(s: &Sensed) -> bool {
         .is_some_and(|e| e.abs() > ALIGN_CLIMB_ABOVE)
 }
 
-/// Whether the nose has gone more than [`RULE_SLACK`] into a climbing bend with the front's
-/// apex more than [`ALIGN_CLIMB_ABOVE`] off inward: past where the rules line the robot up,
-/// so Clamp Drive drives it on into a bend it cannot climb (on development networks every
-/// learned skill that handed over such a robot left it wedged there). A skill episode of
+/// Roll error (rad) above which the front V's apex is on the inside of a level bend's turn,
+/// more than a quarter turn from the outside where the rules turn it.
+const APEX_INSIDE_ABOVE: Real = std::f32::consts::FRAC_PI_2;
+
+/// Whether the nose has gone more than [`RULE_SLACK`] into a bend with the front lined up
+/// the wrong way for it: past where the rules line the robot up. For a climbing bend, the
+/// apex more than [`ALIGN_CLIMB_ABOVE`] off inward, so Clamp Drive drives it on into a bend
+/// it cannot climb (on development networks every learned skill that handed over such a
+/// robot left it wedged there). For a level bend, the apex on its inside
+/// ([`APEX_INSIDE_ABOVE`]): such a turn can go through, but it leaves the robot half a turn
+/// off for a climbing bend after it (on development networks, the learned Enter Turn that
+/// took an up bend so then stalled lining up for the climb out of it). A skill episode of
 /// the learning work fails here.
-pub fn climb_missed(s: &Sensed) -> bool {
-    apex_off(s)
-        && s.bends
-            .iter()
-            .any(|b| b.climbing && s.nose_s > b.s_start + RULE_SLACK && s.nose_s < b.s_end)
+pub fn entered_misaligned(s: &Sensed) -> bool {
+    let Some(error) = s.front_roll_error.map(Real::abs) else {
+        return false;
+    };
+    s.bends.iter().any(|b| {
+        let off = if b.climbing {
+            ALIGN_CLIMB_ABOVE
+        } else {
+            APEX_INSIDE_ABOVE
+        };
+        error > off && s.nose_s > b.s_start + RULE_SLACK && s.nose_s < b.s_end
+    })
 }
 
 /// The climbing bend the front is heading into, if its apex is lined up for it (within
@@ -471,26 +486,40 @@ mod tests {
     }
 
     #[test]
-    fn a_robot_gone_into_a_climbing_bend_with_its_apex_off_has_missed_the_alignment() {
+    fn a_robot_gone_into_a_bend_lined_up_the_wrong_way_has_missed_the_alignment() {
         let climbing = Bend::climb(0, 1.0, 1.3, Vector::Y);
         let at = |nose: Real, roll: Real| Sensed::straight_rolled_at(nose, roll, vec![climbing]);
-        assert!(climb_missed(&at(1.1, 1.0)), "into the bend, 57° off");
-        assert!(climb_missed(&at(1.1, -1.0)), "either way");
-        assert!(!climb_missed(&at(1.1, 0.2)), "lined up");
+        assert!(entered_misaligned(&at(1.1, 1.0)), "into the climb, 57° off");
+        assert!(entered_misaligned(&at(1.1, -1.0)), "either way");
+        assert!(!entered_misaligned(&at(1.1, 0.2)), "lined up");
         assert!(
-            !climb_missed(&at(0.97, 1.0)),
+            !entered_misaligned(&at(0.97, 1.0)),
             "still before the bend: lined up there"
         );
         assert!(
-            !climb_missed(&at(1.03, 1.0)),
+            !entered_misaligned(&at(1.03, 1.0)),
             "an alignment may creep a little in"
         );
-        assert!(!climb_missed(&at(1.4, 1.0)), "the nose through");
-        let level = Sensed {
-            front_roll_error: Some(1.0),
+        assert!(!entered_misaligned(&at(1.4, 1.0)), "the nose through");
+        let level = |roll: Real| Sensed {
+            front_roll_error: Some(roll),
             ..robot_at(1.1)
         };
-        assert!(!climb_missed(&level), "a level bend is turned, not climbed");
+        assert!(
+            !entered_misaligned(&level(1.0)),
+            "a level bend is turned with the apex 57° off its outside"
+        );
+        assert!(
+            entered_misaligned(&level(2.4)),
+            "but not with the apex on its inside"
+        );
+        assert!(
+            !entered_misaligned(&Sensed {
+                front_roll_error: Some(2.4),
+                ..robot_at(0.97)
+            }),
+            "before a level bend, the apex may still be inside"
+        );
     }
 
     #[test]

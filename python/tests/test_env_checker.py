@@ -96,8 +96,8 @@ def test_simul_applies_the_named_skills_mask() -> None:
     obs, _, _, _, info = env.step({"skill": 2, "action": np.ones(12, dtype=np.float32)})
     assert info["skill"] == "exit-turn"
     # Exit Turn does not use w1..w3: the applied action (the observation's last 12) holds them at 0.
-    np.testing.assert_array_equal(obs[78:81], np.zeros(3, dtype=np.float32))
-    np.testing.assert_array_equal(obs[81:90], np.ones(9, dtype=np.float32))
+    np.testing.assert_array_equal(obs[-12:-9], np.zeros(3, dtype=np.float32))
+    np.testing.assert_array_equal(obs[-9:], np.ones(9, dtype=np.float32))
     with pytest.raises(ValueError, match="a dict with 'skill' and 'action'"):
         env.step(np.ones(12))
     with pytest.raises(ValueError, match=r"action\[2\] \(w3\) is NaN"):

@@ -79,7 +79,8 @@ def test_simul_vector_env_takes_skills_and_set_points() -> None:
     obs, _, _, _, info = venv.step({"skill": np.array([1, 2]), "action": np.ones((2, 12))})
     assert info["skill"].tolist() == ["enter-turn", "exit-turn"]
     # Enter Turn holds w4..w6, Exit Turn w1..w3 (Table II).
-    assert obs[0, 81:84].tolist() == [0, 0, 0] and obs[1, 78:81].tolist() == [0, 0, 0]
+    # The previous action is the kinematic set's last block, in either frame.
+    assert obs[0, -9:-6].tolist() == [0, 0, 0] and obs[1, -12:-9].tolist() == [0, 0, 0]
 
 
 def test_bad_vector_input_is_refused() -> None:

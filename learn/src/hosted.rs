@@ -26,12 +26,32 @@ const SKIP_SALT: u64 = 0x5354_5245_5443_4845;
 /// Most stretch starts kept from one task run (a network has a handful of bends).
 const MAX_STARTS: usize = 16;
 
-/// A state where the host handed control to the trained skill, kept to start episodes from.
-struct Start {
+/// Steps of the host's own run of a stretch between two of the part-way starts kept from it
+/// ([`StretchConfig::guided`]).
+const GUIDE_EVERY: u32 = 20;
+
+/// Most part-way starts kept from one of the host's stretches (a half-turn takes up to about
+/// 260 steps).
+const MAX_GUIDED: usize = 16;
+
+/// Salt of the RNG that decides whether and where along the host's stretch an episode starts.
+const GUIDE_SALT: u64 = 0x4755_4944_4544_5354;
+
+/// One state of a task, kept to start episodes from.
+struct Snapshot {
     /// The environment at that state (a snapshot of the whole simulation).
     env: Env,
     /// The observation there.
     obs: Vec<f32>,
+}
+
+/// A state where the host handed control to the trained skill, and states part-way along the
+/// host's own run of that stretch (kept with [`StretchConfig::guided`] only).
+struct Start {
+    /// The hand-over.
+    handover: Snapshot,
+    /// Every [`GUIDE_EVERY`] steps of the host's stretch after it, in order.
+    along: Vec<Snapshot>,
 }
 
 /// The stretch starts of one task run by the host.
@@ -107,8 +127,11 @@ impl HostedSkillEnv {
 
     /// Lets the host act until control switches to the trained skill (`to_skill`), keeping
     /// its action as the label, or away from it (`!to_skill`); or until the episode ends.
-    fn run_host(&mut self, to_skill: bool) -> Handover {
+    /// With `along`, keeps a snapshot there every [`GUIDE_EVERY`] steps of the host's own
+    /// run of the trained skill.
+    fn run_host(&mut self, to_skill: bool, mut along: Option<&mut Vec<Snapshot>>) -> Handover {
         let mut terms = RewardTerms::default();
+        let mut own = 0u32;
         loop {
             let command = match self.pending.take() {
                 Some(c) => c,
@@ -130,6 +153,14 @@ impl HostedSkillEnv {
                 self.label = command.action().to_vec();
                 self.pending = Some(command);
                 return Handover::Switch(terms);
+            }
+            if command.skill == Some(self.skill) {
+                if let Some(kept) = along.as_deref_mut() {
+                    if own > 0 && own % GUIDE_EVERY == 0 && kept.len() < MAX_GUIDED {
+                        kept.push(self.snapshot());
+                    }
+                }
+                own += 1;
             }
             let step = match step_as(self.pipes.env_mut(), command.skill, command.action()) {
                 Ok(step) => step,
@@ -161,6 +192,14 @@ impl HostedSkillEnv {
         )
     }
 
+    /// The current state, to start episodes from.
+    fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            env: self.pipes.env().clone(),
+            obs: self.obs.clone(),
+        }
+    }
+
     /// A fresh task `seed`: the network built, the robot at its start, the host reset.
     fn begin_task(&mut self, seed: u64) {
         self.obs = self.pipes.reset(seed).0;
@@ -176,32 +215,37 @@ impl HostedSkillEnv {
         self.begin_task(seed);
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ SKIP_SALT);
         loop {
-            if let Handover::Ended(_) = self.run_host(true) {
+            if let Handover::Ended(_) = self.run_host(true, None) {
                 return false;
             }
             if rng.random::<f32>() >= skip {
                 return true;
             }
-            if let Handover::Ended(_) = self.run_host(false) {
+            if let Handover::Ended(_) = self.run_host(false, None) {
                 return false;
             }
         }
     }
 
     /// Runs the host through the whole task `seed` (its own skill taking every stretch),
-    /// keeping a snapshot at each state where it hands control to the trained skill.
+    /// keeping a snapshot at each state where it hands control to the trained skill, and
+    /// (with [`StretchConfig::guided`]) along the host's run of each stretch.
     fn gather(&mut self, seed: u64) -> Vec<Start> {
         self.begin_task(seed);
+        let guided = self.stretch.is_some_and(|c| c.guided > 0.0);
         let mut starts = Vec::new();
         while starts.len() < MAX_STARTS {
-            if let Handover::Ended(_) = self.run_host(true) {
+            if let Handover::Ended(_) = self.run_host(true, None) {
                 break;
             }
-            starts.push(Start {
-                env: self.pipes.env().clone(),
-                obs: self.obs.clone(),
-            });
-            if let Handover::Ended(_) = self.run_host(false) {
+            let handover = self.snapshot();
+            let mut along = Vec::new();
+            let ended = matches!(
+                self.run_host(false, guided.then_some(&mut along)),
+                Handover::Ended(_)
+            );
+            starts.push(Start { handover, along });
+            if ended {
                 break;
             }
         }
@@ -209,7 +253,9 @@ impl HostedSkillEnv {
     }
 
     /// Puts the episode at start `part` (in turn) of task `seed`, running the task first
-    /// unless it is the one already gathered. Whether there was a start to put it at.
+    /// unless it is the one already gathered: at its hand-over, or with probability
+    /// [`StretchConfig::guided`] at a state along the host's run of it (the same for the
+    /// same seed and part). Whether there was a start to put it at.
     fn start_from_snapshot(&mut self, seed: u64, part: u64) -> bool {
         if self.task.as_ref().is_none_or(|t| t.seed != seed) {
             let mut starts = Vec::new();
@@ -227,8 +273,15 @@ impl HostedSkillEnv {
         }) else {
             return false;
         };
-        *self.pipes.env_mut() = start.env.clone();
-        self.obs.clone_from(&start.obs);
+        let guided = self.stretch.map_or(0.0, |c| c.guided);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ GUIDE_SALT ^ part.rotate_left(32));
+        let (draw, at) = (rng.random::<f32>(), rng.random::<f32>());
+        let snapshot = match start.along.len() {
+            n if n > 0 && draw < guided => &start.along[((at * n as f32) as usize).min(n - 1)],
+            _ => &start.handover,
+        };
+        *self.pipes.env_mut() = snapshot.env.clone();
+        self.obs.clone_from(&snapshot.obs);
         self.pending = None;
         self.over = false;
         true
@@ -337,7 +390,7 @@ impl Environment for HostedSkillEnv {
             return Ok(step);
         }
         let mine = step.info.reward_terms;
-        Ok(match self.run_host(true) {
+        Ok(match self.run_host(true, None) {
             Handover::Switch(more) => paid(
                 Step {
                     obs: self.obs.clone(),
@@ -487,23 +540,44 @@ mod tests {
         );
     }
 
+    /// An Enter Turn env over `skill-stretches` whose episodes start from 4 snapshots of a
+    /// task, a share `guided` of them part-way along the host's stretch.
+    fn snapshot_env(guided: f32) -> HostedSkillEnv {
+        let host = registry::Registry::bundled().agent("scripted").unwrap();
+        let c = StretchConfig {
+            episodes_per_task: 4,
+            guided,
+            ..StretchConfig::default()
+        };
+        HostedSkillEnv::new(
+            &["skill-stretches".to_string()],
+            &EnvConfig::default(),
+            host,
+            Skill::EnterTurn,
+        )
+        .unwrap()
+        .with_stretches(c, 0.99)
+    }
+
+    #[test]
+    fn guided_starts_lie_along_the_hosts_own_stretch() {
+        let mut plain = snapshot_env(0.0);
+        let handovers: Vec<u32> = (0..8).map(|p| plain.reset_part(1002, p).1.steps).collect();
+        let mut guided = snapshot_env(0.9);
+        let starts: Vec<(Vec<f32>, Info)> = (0..8).map(|p| guided.reset_part(1002, p)).collect();
+        let later = (0..8).filter(|&p| starts[p].1.steps > handovers[p]).count();
+        // About nine in ten start part-way: after the hand-over, at most the kept span on.
+        assert!(later >= 5, "{handovers:?} against {starts:?}");
+        for (p, (_, info)) in starts.iter().enumerate() {
+            assert!(info.steps >= handovers[p]);
+            assert!(info.steps <= handovers[p] + GUIDE_EVERY * MAX_GUIDED as u32);
+        }
+        assert_eq!(snapshot_env(0.9).reset_part(1002, 5), starts[5]);
+    }
+
     #[test]
     fn snapshot_starts_are_the_same_for_a_seed_and_part_whatever_ran_before() {
-        let env = || {
-            let host = registry::Registry::bundled().agent("scripted").unwrap();
-            let c = StretchConfig {
-                episodes_per_task: 4,
-                ..StretchConfig::default()
-            };
-            HostedSkillEnv::new(
-                &["skill-stretches".to_string()],
-                &EnvConfig::default(),
-                host,
-                Skill::EnterTurn,
-            )
-            .unwrap()
-            .with_stretches(c, 0.99)
-        };
+        let env = || snapshot_env(0.0);
         let mut a = env();
         assert_eq!(a.episodes_per_task(), 4);
         let firsts: Vec<(Vec<f32>, Info)> = (0..4).map(|p| a.reset_part(1002, p)).collect();

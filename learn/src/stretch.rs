@@ -26,6 +26,12 @@ pub struct StretchConfig {
     /// snapshots in turn (each stretch of the network, several times), so that the host's
     /// run-up is paid once per task instead of once per episode.
     pub episodes_per_task: u32,
+    /// Share of episodes (with `episodes_per_task` above 1) that start part-way along the
+    /// host's own run of the stretch instead of at its hand-over, at a state drawn from the
+    /// ones kept every few steps of that run: a reverse curriculum along the scripted skill's
+    /// trajectory, so that the late phases of a long manoeuvre (a half-turn's re-clamp, the
+    /// rear brought round) are met and paid before the policy finds the early ones by chance.
+    pub guided: f32,
     /// Reward added at the step that reaches the goal.
     pub bonus: f32,
     /// Reward added (subtracted when positive) at the step that loses the stretch.
@@ -65,6 +71,7 @@ impl Default for StretchConfig {
         Self {
             skip: 0.5,
             episodes_per_task: 1,
+            guided: 0.0,
             bonus: 5.0,
             failure_penalty: 0.0,
             max_steps: 400,
@@ -87,6 +94,10 @@ impl StretchConfig {
             (
                 (0.0..1.0).contains(&self.skip),
                 "`env.stretch.skip` must be in [0, 1)",
+            ),
+            (
+                (0.0..1.0).contains(&self.guided),
+                "`env.stretch.guided` must be in [0, 1)",
             ),
             (self.bonus.is_finite(), "`env.stretch.bonus` must be finite"),
             (
@@ -139,8 +150,9 @@ pub enum Verdict {
     /// No progress for [`StretchConfig::stall_steps`].
     Stalled,
     /// The rules took control from the skill with its part undone
-    /// ([`handoff::moved_on`]), as the master would, or from a Clamp Drive that turned the
-    /// apex off a climbing bend it began lined up for ([`handoff::realigning`]).
+    /// ([`handoff::moved_on`]), as the master would, from a Clamp Drive that turned the
+    /// apex off a climbing bend it began lined up for ([`handoff::realigning`]), or from an
+    /// Exit Turn that left its rear V unset in rising pipe ([`handoff::unset_in_climb`]).
     Displaced,
     /// The nose went into a bend lined up the wrong way for it
     /// ([`handoff::entered_misaligned`]): past where the robot can be lined up for it.
@@ -250,6 +262,16 @@ impl Stretch {
             .is_some_and(|bend| handoff::realigning(s, bend))
     }
 
+    /// Whether an Exit Turn hands over in rising pipe with its rear V not set
+    /// ([`handoff::unset_in_climb`]): the next skill would drop the robot.
+    fn dropped_in_climb(&self, s: &Sensed) -> bool {
+        self.skill == Skill::ExitTurn
+            && self
+                .bend
+                .as_ref()
+                .is_some_and(|b| handoff::unset_in_climb(s, b))
+    }
+
     /// Counts one step that led to state `s` (`at_end`: the env reached its end point) and
     /// says whether the stretch is over.
     pub fn judge(&mut self, s: &Sensed, at_end: bool, c: &StretchConfig) -> Option<Verdict> {
@@ -261,11 +283,16 @@ impl Stretch {
             Some(b) => handoff::handed_over(self.skill, s, b),
             None => false,
         };
+        if reached && self.dropped_in_climb(s) {
+            return Some(Verdict::Displaced);
+        }
         if reached || at_end {
             return Some(Verdict::Reached);
         }
         match handoff::moved_on(self.skill, s, self.bend.as_ref()) {
-            Some(true) if self.turned_apex_off(s) => return Some(Verdict::Displaced),
+            Some(true) if self.turned_apex_off(s) || self.dropped_in_climb(s) => {
+                return Some(Verdict::Displaced)
+            }
             Some(true) => return Some(Verdict::Reached),
             Some(false) => return Some(Verdict::Displaced),
             None => {}
@@ -323,6 +350,32 @@ mod tests {
             "open Vs pass nothing on"
         );
         assert_eq!(exit.judge(&at(1.95), false, &c), Some(Verdict::Reached));
+    }
+
+    #[test]
+    fn an_exit_turn_that_leaves_its_rear_v_unset_below_a_climb_fails() {
+        let c = StretchConfig::default();
+        let up = vec![
+            Bend::level(0, 1.0, 1.3, Vector::Z),
+            Bend::climb(1, 2.5, 2.8, Vector::Y),
+        ];
+        let mut escaped = Sensed::straight_at(2.1, up.clone());
+        escaped.clamped[1] = false;
+        escaped.pressed[4] = false;
+        let begin = || Stretch::begin(Skill::ExitTurn, &Sensed::straight_at(1.6, up.clone()), &c);
+        assert_eq!(begin().judge(&escaped, false, &c), Some(Verdict::Displaced));
+        assert_eq!(
+            begin().judge(&Sensed::straight_at(2.1, up.clone()), false, &c),
+            Some(Verdict::Reached),
+            "the rear V set"
+        );
+        let mut level = escaped.clone();
+        level.bends.truncate(1);
+        assert_eq!(
+            Stretch::begin(Skill::ExitTurn, &at(1.6), &c).judge(&level, false, &c),
+            Some(Verdict::Reached),
+            "no climb after the bend: the settle escape passes"
+        );
     }
 
     #[test]
@@ -395,10 +448,10 @@ mod tests {
     }
 
     #[test]
-    fn a_turn_into_a_level_bend_with_the_apex_inside_fails() {
+    fn a_turn_up_into_a_climb_with_the_apex_inside_fails() {
         let c = StretchConfig::default();
-        let at =
-            |nose: f32, roll: f32| Sensed::straight_rolled_at(nose, roll, vec![at(0.0).bends[0]]);
+        let up = vec![at(0.0).bends[0], Bend::climb(1, 2.0, 2.3, Vector::Y)];
+        let at = |nose: f32, roll: f32| Sensed::straight_rolled_at(nose, roll, up.clone());
         let mut inside = Stretch::begin(Skill::EnterTurn, &at(0.97, 3.0), &c);
         assert_eq!(
             inside.judge(&at(1.1, 3.0), false, &c),
@@ -474,6 +527,8 @@ mod tests {
         assert!(last.bend().is_none(), "no bend is left ahead of the tail");
         assert_eq!(last.judge(&at(2.1), true, &c), Some(Verdict::Reached));
         assert!(StretchConfig { skip: 1.0, ..c }.check().is_err());
+        assert!(StretchConfig { guided: 1.0, ..c }.check().is_err());
+        assert!(StretchConfig { guided: 0.3, ..c }.check().is_ok());
     }
 
     #[test]

@@ -74,15 +74,23 @@ fn apex_off(s: &Sensed) -> bool {
 /// more than a quarter turn from the outside where the rules turn it.
 const APEX_INSIDE_ABOVE: Real = std::f32::consts::FRAC_PI_2;
 
+/// Whether level bend `b` turns up into a climb: the bend after it is climbing, so the pipe
+/// between them rises.
+fn turns_up_into_climb(s: &Sensed, b: &Bend) -> bool {
+    s.bends.get(b.index + 1).is_some_and(|n| n.climbing)
+}
+
 /// Whether the nose has gone more than [`RULE_SLACK`] into a bend with the front lined up
 /// the wrong way for it: past where the rules line the robot up. For a climbing bend, the
 /// apex more than [`ALIGN_CLIMB_ABOVE`] off inward, so Clamp Drive drives it on into a bend
 /// it cannot climb (on development networks every learned skill that handed over such a
-/// robot left it wedged there). For a level bend, the apex on its inside
-/// ([`APEX_INSIDE_ABOVE`]): such a turn can go through, but it leaves the robot half a turn
-/// off for a climbing bend after it (on development networks, the learned Enter Turn that
-/// took an up bend so then stalled lining up for the climb out of it). A skill episode of
-/// the learning work fails here.
+/// robot left it wedged there). For a level bend that turns up into a climb (the next bend
+/// is climbing), the apex on its inside ([`APEX_INSIDE_ABOVE`]): such a turn goes through,
+/// but it leaves the robot half a turn off for the climbing bend (on development networks,
+/// the learned Enter Turn that took an up bend so then stalled lining up for the climb out
+/// of it). Other level bends are taken either way: the roll the next one needs does not
+/// depend on it, and failing them all failed 145 of the learned Enter Turn's 240 training
+/// stretches on development tasks 0-19. A skill episode of the learning work fails here.
 pub fn entered_misaligned(s: &Sensed) -> bool {
     let Some(error) = s.front_roll_error.map(Real::abs) else {
         return false;
@@ -90,8 +98,10 @@ pub fn entered_misaligned(s: &Sensed) -> bool {
     s.bends.iter().any(|b| {
         let off = if b.climbing {
             ALIGN_CLIMB_ABOVE
-        } else {
+        } else if turns_up_into_climb(s, b) {
             APEX_INSIDE_ABOVE
+        } else {
+            return false;
         };
         error > off && s.nose_s > b.s_start + RULE_SLACK && s.nose_s < b.s_end
     })
@@ -112,6 +122,17 @@ pub fn realigning(s: &Sensed, bend: usize) -> bool {
     apex_off(s)
         && focus(s).is_some_and(|f| f.index == bend && f.climbing)
         && rule(s) == Skill::EnterTurn
+}
+
+/// Whether an Exit Turn of `bend` has passed on a robot in rising pipe without setting its
+/// rear V: `bend` turns up into a climb (the next bend is climbing) and the tail is through it
+/// only by the [`EXIT_SETTLE_M`] escape, with [`Sensed::rear_set`] false. The rules take the
+/// robot on, but the alignment for the climb then opens the front V, and a rear V that is not
+/// set does not hold the robot in vertical pipe: on development network 18 the robot so
+/// handed over by the learned Exit Turn slid 0.2 m back down and stayed there. A skill episode
+/// of the learning work fails here.
+pub fn unset_in_climb(s: &Sensed, bend: &Bend) -> bool {
+    turns_up_into_climb(s, bend) && !s.rear_set() && THRESHOLDS.tail_through(s, bend)
 }
 
 /// Arclength thresholds of the rules (m), and whether an Enter Turn aligning for a climbing
@@ -501,24 +522,30 @@ mod tests {
             "an alignment may creep a little in"
         );
         assert!(!entered_misaligned(&at(1.4, 1.0)), "the nose through");
-        let level = |roll: Real| Sensed {
-            front_roll_error: Some(roll),
-            ..robot_at(1.1)
-        };
+        let up = vec![
+            Bend::level(0, 1.0, 1.3, Vector::Y),
+            Bend::climb(1, 2.0, 2.3, Vector::X),
+        ];
+        let level = |nose: Real, roll: Real| Sensed::straight_rolled_at(nose, roll, up.clone());
         assert!(
-            !entered_misaligned(&level(1.0)),
-            "a level bend is turned with the apex 57° off its outside"
+            !entered_misaligned(&level(1.1, 1.0)),
+            "a bend up into a climb is turned with the apex 57° off its outside"
         );
         assert!(
-            entered_misaligned(&level(2.4)),
+            entered_misaligned(&level(1.1, 2.4)),
             "but not with the apex on its inside"
         );
         assert!(
-            !entered_misaligned(&Sensed {
-                front_roll_error: Some(2.4),
-                ..robot_at(0.97)
-            }),
+            !entered_misaligned(&level(0.97, 2.4)),
             "before a level bend, the apex may still be inside"
+        );
+        let inside = Sensed {
+            front_roll_error: Some(2.4),
+            ..robot_at(1.1)
+        };
+        assert!(
+            !entered_misaligned(&inside),
+            "a level bend with no climb after it is taken apex inside too"
         );
     }
 
@@ -537,6 +564,39 @@ mod tests {
         assert!(!realigning(&at(0.97, 0.1), 0), "still lined up");
         assert!(!realigning(&at(0.8, 1.0), 0), "not yet at the bend");
         assert!(!realigning(&at(0.97, 1.0), 1), "another bend");
+    }
+
+    #[test]
+    fn an_exit_turn_into_a_climb_is_done_only_with_its_rear_v_set() {
+        let up = vec![
+            Bend::level(0, 1.0, 1.3, Vector::Z),
+            Bend::climb(1, 2.5, 2.8, Vector::Y),
+        ];
+        let unset = |nose: Real, bends: Vec<Bend>| {
+            let mut s = Sensed::straight_at(nose, bends);
+            s.clamped[1] = false;
+            s.pressed[4] = false;
+            s
+        };
+        let escaped = unset(2.1, up.clone());
+        assert!(
+            goal_reached(Skill::ExitTurn, &escaped, &up[0]),
+            "the settle escape"
+        );
+        assert!(unset_in_climb(&escaped, &up[0]), "but in rising pipe");
+        assert!(
+            !unset_in_climb(&Sensed::straight_at(2.1, up.clone()), &up[0]),
+            "the rear V set"
+        );
+        assert!(
+            !unset_in_climb(&unset(1.9, up.clone()), &up[0]),
+            "the tail not yet through"
+        );
+        let level = vec![Bend::level(0, 1.0, 1.3, Vector::Z)];
+        assert!(
+            !unset_in_climb(&unset(2.1, level.clone()), &level[0]),
+            "no climb after the bend"
+        );
     }
 
     #[test]

@@ -50,6 +50,8 @@ struct Snapshot {
 struct Start {
     /// The hand-over.
     handover: Snapshot,
+    /// The privileged state there, which a stretch started along works on.
+    sensed: Option<Sensed>,
     /// Every [`GUIDE_EVERY`] steps of the host's stretch after it, in order.
     along: Vec<Snapshot>,
 }
@@ -87,6 +89,9 @@ pub struct HostedSkillEnv {
     gamma: f32,
     /// The task whose snapshots episodes start from (with `episodes_per_task` above 1).
     task: Option<Task>,
+    /// The hand-over's state of the stretch an episode starts along (a guided start), until
+    /// the stretch begins.
+    along_from: Option<Sensed>,
 }
 
 impl HostedSkillEnv {
@@ -109,6 +114,7 @@ impl HostedSkillEnv {
             running: None,
             gamma: 1.0,
             task: None,
+            along_from: None,
         })
     }
 
@@ -239,12 +245,17 @@ impl HostedSkillEnv {
                 break;
             }
             let handover = self.snapshot();
+            let sensed = self.sensed();
             let mut along = Vec::new();
             let ended = matches!(
                 self.run_host(false, guided.then_some(&mut along)),
                 Handover::Ended(_)
             );
-            starts.push(Start { handover, along });
+            starts.push(Start {
+                handover,
+                sensed,
+                along,
+            });
             if ended {
                 break;
             }
@@ -277,7 +288,10 @@ impl HostedSkillEnv {
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ GUIDE_SALT ^ part.rotate_left(32));
         let (draw, at) = (rng.random::<f32>(), rng.random::<f32>());
         let snapshot = match start.along.len() {
-            n if n > 0 && draw < guided => &start.along[((at * n as f32) as usize).min(n - 1)],
+            n if n > 0 && draw < guided => {
+                self.along_from.clone_from(&start.sensed);
+                &start.along[((at * n as f32) as usize).min(n - 1)]
+            }
             _ => &start.handover,
         };
         *self.pipes.env_mut() = snapshot.env.clone();
@@ -287,10 +301,15 @@ impl HostedSkillEnv {
         true
     }
 
-    /// Begins judging a stretch at the current state (with a stretch configuration).
+    /// Begins judging a stretch at the current state (with a stretch configuration); a
+    /// guided start's works on the bend of its hand-over.
     fn begin_stretch(&mut self) {
+        let along_from = self.along_from.take();
         self.running = match (&self.stretch, self.sensed()) {
-            (Some(c), Some(sensed)) => Some(Stretch::begin(self.skill, &sensed, c)),
+            (Some(c), Some(sensed)) => Some(match along_from {
+                Some(handover) => Stretch::begin_along(self.skill, &handover, &sensed, c),
+                None => Stretch::begin(self.skill, &sensed, c),
+            }),
             _ => None,
         };
     }
@@ -451,6 +470,7 @@ impl TrainEnv for HostedSkillEnv {
 mod tests {
     use super::*;
     use pirate_policies::registry;
+    use pirate_policies::scripted::sensing::Bend;
 
     #[test]
     fn the_trained_skill_meets_the_states_of_the_whole_task() {
@@ -561,16 +581,26 @@ mod tests {
 
     #[test]
     fn guided_starts_lie_along_the_hosts_own_stretch() {
+        let bend = |e: &HostedSkillEnv| e.running.as_ref().and_then(|r| r.bend().copied());
         let mut plain = snapshot_env(0.0);
-        let handovers: Vec<u32> = (0..8).map(|p| plain.reset_part(1002, p).1.steps).collect();
+        let handovers: Vec<(u32, Option<Bend>)> = (0..8)
+            .map(|p| (plain.reset_part(1002, p).1.steps, bend(&plain)))
+            .collect();
         let mut guided = snapshot_env(0.9);
-        let starts: Vec<(Vec<f32>, Info)> = (0..8).map(|p| guided.reset_part(1002, p)).collect();
-        let later = (0..8).filter(|&p| starts[p].1.steps > handovers[p]).count();
+        let mut starts = Vec::new();
+        for p in 0..8 {
+            starts.push(guided.reset_part(1002, p));
+            // Its stretch works on the bend the hand-over's does, wherever the rules look.
+            assert_eq!(bend(&guided), handovers[p as usize].1, "part {p}");
+        }
+        let later = (0..8)
+            .filter(|&p| starts[p].1.steps > handovers[p].0)
+            .count();
         // About nine in ten start part-way: after the hand-over, at most the kept span on.
         assert!(later >= 5, "{handovers:?} against {starts:?}");
         for (p, (_, info)) in starts.iter().enumerate() {
-            assert!(info.steps >= handovers[p]);
-            assert!(info.steps <= handovers[p] + GUIDE_EVERY * MAX_GUIDED as u32);
+            assert!(info.steps >= handovers[p].0);
+            assert!(info.steps <= handovers[p].0 + GUIDE_EVERY * MAX_GUIDED as u32);
         }
         assert_eq!(snapshot_env(0.9).reset_part(1002, 5), starts[5]);
     }

@@ -240,6 +240,18 @@ impl Stretch {
         }
     }
 
+    /// A stretch of `skill` starting at state `s`, part-way along another agent's run of the
+    /// stretch handed over at state `handover`: it works on the bend the hand-over's does (by
+    /// `s` the rules' focus may have moved to the next bend) and counts progress from `s`.
+    pub fn begin_along(skill: Skill, handover: &Sensed, s: &Sensed, c: &StretchConfig) -> Self {
+        let from = Self::begin(skill, handover, c);
+        Self {
+            bend: from.bend,
+            lined_up_for: from.lined_up_for,
+            ..Self::begin(skill, s, c)
+        }
+    }
+
     /// The shaping reward of the step into `s`: γΦ(s′) − Φ(s), with Φ = 0 once the stretch
     /// has ended (`over`), so shaping sums to a constant over any finished stretch.
     pub fn shaping(&mut self, s: &Sensed, over: bool, gamma: f32, c: &StretchConfig) -> f32 {
@@ -350,6 +362,27 @@ mod tests {
             "open Vs pass nothing on"
         );
         assert_eq!(exit.judge(&at(1.95), false, &c), Some(Verdict::Reached));
+    }
+
+    #[test]
+    fn a_stretch_begun_along_another_run_works_on_its_hand_overs_bend() {
+        let c = StretchConfig::default();
+        let two = vec![
+            Bend::level(0, 1.0, 1.3, Vector::Z),
+            Bend::level(1, 1.6, 1.9, Vector::Y),
+        ];
+        let handover = Sensed::straight_at(0.97, two.clone());
+        let through = Sensed::straight_at(1.6, two.clone());
+        assert_eq!(
+            Stretch::begin(Skill::EnterTurn, &through, &c)
+                .bend()
+                .map(|b| b.index),
+            Some(1),
+            "the front through, the rules look at the next bend"
+        );
+        let along = Stretch::begin_along(Skill::EnterTurn, &handover, &through, &c);
+        assert_eq!(along.bend().map(|b| b.index), Some(0));
+        assert_eq!(along.best_nose, 1.6, "progress counts from where it starts");
     }
 
     #[test]

@@ -162,7 +162,7 @@ impl HostedSkillEnv {
             }
             if command.skill == Some(self.skill) {
                 if let Some(kept) = along.as_deref_mut() {
-                    if own > 0 && own % GUIDE_EVERY == 0 && kept.len() < MAX_GUIDED {
+                    if own > 0 && own.is_multiple_of(GUIDE_EVERY) && kept.len() < MAX_GUIDED {
                         kept.push(self.snapshot());
                     }
                 }

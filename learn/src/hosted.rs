@@ -48,10 +48,8 @@ struct Snapshot {
 /// A state where the host handed control to the trained skill, and states part-way along the
 /// host's own run of that stretch (kept with [`StretchConfig::guided`] only).
 struct Start {
-    /// The hand-over.
+    /// The hand-over (whose privileged state a stretch started along works on).
     handover: Snapshot,
-    /// The privileged state there, which a stretch started along works on.
-    sensed: Option<Sensed>,
     /// Every [`GUIDE_EVERY`] steps of the host's stretch after it, in order.
     along: Vec<Snapshot>,
 }
@@ -245,17 +243,12 @@ impl HostedSkillEnv {
                 break;
             }
             let handover = self.snapshot();
-            let sensed = self.sensed();
             let mut along = Vec::new();
             let ended = matches!(
                 self.run_host(false, guided.then_some(&mut along)),
                 Handover::Ended(_)
             );
-            starts.push(Start {
-                handover,
-                sensed,
-                along,
-            });
+            starts.push(Start { handover, along });
             if ended {
                 break;
             }
@@ -289,7 +282,7 @@ impl HostedSkillEnv {
         let (draw, at) = (rng.random::<f32>(), rng.random::<f32>());
         let snapshot = match start.along.len() {
             n if n > 0 && draw < guided => {
-                self.along_from.clone_from(&start.sensed);
+                self.along_from = start.handover.env.world().map(sensing::sense);
                 &start.along[((at * n as f32) as usize).min(n - 1)]
             }
             _ => &start.handover,

@@ -273,10 +273,11 @@ mod tests {
     use super::*;
     use pirate_policies::onnx::testing::TempDir;
 
-    /// A curve committed by `policies/results.sh`, with empty fields before the first episode.
+    /// A curve committed by `policies/results.sh` before the reward terms were logged, with
+    /// empty fields before the first episode.
     fn committed() -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../docs/results/curves/fig5-kinematic-static-seed-1.csv")
+            .join("../docs/results/curves/srl-kinematic-seed-1.csv")
     }
 
     #[test]

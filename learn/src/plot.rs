@@ -1,6 +1,7 @@
 //! Learning-curve plots like the paper's figures: for each labelled group of runs (one run
 //! per seed), the mean of a `curve.csv` column over the seeds against environment steps,
-//! with a ±1 std band, drawn to a PNG with plotters.
+//! with a ±1 std band, drawn to a PNG with plotters; optionally each run smoothed first by a
+//! trailing mean over updates.
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -45,6 +46,23 @@ pub fn mean_std(runs: &[Vec<(f64, f64)>]) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
+/// Each point's value replaced by the mean of the last `window` values up to it (fewer at the
+/// start); a window of 0 or 1 leaves the run as it is.
+pub fn trailing_mean(run: &[(f64, f64)], window: usize) -> Vec<(f64, f64)> {
+    let window = window.max(1);
+    let mut sum = 0.0;
+    run.iter()
+        .enumerate()
+        .map(|(i, &(x, y))| {
+            sum += y;
+            if i >= window {
+                sum -= run[i - window].1;
+            }
+            (x, sum / (i + 1).min(window) as f64)
+        })
+        .collect()
+}
+
 /// A labelled group of run directories (one per seed).
 pub struct Group {
     /// Legend label.
@@ -53,15 +71,24 @@ pub struct Group {
     pub runs: Vec<PathBuf>,
 }
 
-/// Draws `column` of every group (mean ± std over its runs) against steps into `out`.
-pub fn plot(groups: &[Group], column: &str, title: &str, out: &Path) -> Fallible<()> {
+/// Draws `column` of every group (mean ± std over its runs, each run first smoothed by a
+/// trailing mean over `smooth` updates) against steps into `out`.
+pub fn plot(
+    groups: &[Group],
+    column: &str,
+    title: &str,
+    smooth: usize,
+    out: &Path,
+) -> Fallible<()> {
     register_font()?;
     let mut series = Vec::new();
     for g in groups {
         let runs = g
             .runs
             .iter()
-            .map(|r| curve::read_column(&r.join(CURVE_FILE), column))
+            .map(|r| {
+                curve::read_column(&r.join(CURVE_FILE), column).map(|c| trailing_mean(&c, smooth))
+            })
             .collect::<Fallible<Vec<_>>>()?;
         series.push((g.label.clone(), mean_std(&runs)));
     }
@@ -137,5 +164,16 @@ mod tests {
         let b = vec![(10.0, 3.0), (20.0, 5.0)];
         let s = mean_std(&[a, b]);
         assert_eq!(s, vec![(10.0, 2.0, 1.0), (20.0, 4.0, 1.0)]);
+    }
+
+    #[test]
+    fn a_trailing_mean_averages_the_last_updates_and_keeps_the_steps() {
+        let run = vec![(1.0, 0.0), (2.0, 2.0), (3.0, 4.0), (4.0, 10.0)];
+        assert_eq!(
+            trailing_mean(&run, 2),
+            vec![(1.0, 0.0), (2.0, 1.0), (3.0, 3.0), (4.0, 7.0)]
+        );
+        assert_eq!(trailing_mean(&run, 0), run);
+        assert_eq!(trailing_mean(&run, 1), run);
     }
 }

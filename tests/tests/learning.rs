@@ -154,7 +154,7 @@ fn learning_curves_plot_to_a_png() {
         label: "tiny".into(),
         runs,
     };
-    plot(&[group], "mean_reward", "tiny", &png).unwrap();
+    plot(&[group], "mean_reward", "tiny", 1, &png).unwrap();
     assert!(std::fs::metadata(&png).unwrap().len() > 5_000);
 }
 

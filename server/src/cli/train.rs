@@ -72,6 +72,9 @@ pub struct PlotArgs {
     /// Title of the plot.
     #[arg(long, default_value = "Learning curves")]
     pub title: String,
+    /// Smooth each run first by the mean of its last N updates (1: as logged).
+    #[arg(long, default_value_t = 1)]
+    pub smooth: usize,
     /// The PNG to write.
     #[arg(long)]
     pub out: PathBuf,
@@ -214,7 +217,7 @@ fn plot_run(args: PlotArgs) -> anyhow::Result<()> {
             })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
-    plot::plot(&groups, &args.column, &args.title, &args.out)?;
+    plot::plot(&groups, &args.column, &args.title, args.smooth, &args.out)?;
     println!("wrote {}", args.out.display());
     Ok(())
 }

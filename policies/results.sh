@@ -26,10 +26,15 @@ config_of() {
     grep -o 'policies/configs/[^ "]*\.toml' "policies/models/$1.json" | head -n 1 | xargs basename -s .toml
 }
 
+# Each run once (an HRL SIMUL run's master and three skill cards name the same run).
+declare -A copied=()
 for card in policies/models/*.json; do
     name=$(basename "$card" .json)
     run=$(run_of "$name")
-    [ -f "$run/curve.csv" ] && cp "$run/curve.csv" "$out/curves/$(config_of "$name")-seed-1.csv"
+    if [ -f "$run/curve.csv" ] && [ -z "${copied[$run]:-}" ]; then
+        cp "$run/curve.csv" "$out/curves/$(config_of "$name")-seed-1.csv"
+        copied[$run]=1
+    fi
 done
 for run in runs/fig5-*/seed-*; do
     [ -f "$run/curve.csv" ] || continue
@@ -51,7 +56,7 @@ done
 groups=()
 for agent in srl-kinematic srl-visual hrl-simul; do
     run=$(run_of "$agent")
-    [ -f "$run/curve.csv" ] && groups+=(--group "$agent=$run")
+    if [ -f "$run/curve.csv" ]; then groups+=(--group "$agent=$run"); fi
 done
 $BIN train plot --column mean_distance_m --title "dynamic-5-junction: distance from the entry (m), seed 1" \
     "${groups[@]}" --out "$out/training-dynamic-5.png"

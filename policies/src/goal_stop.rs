@@ -1,14 +1,15 @@
-//! [`GoalStop`]: a learned skill that hands control back where its goal is reached — the
-//! hand-off condition of [`crate::handoff`], the one the scripted master and the learning
-//! environments' skill episodes use — instead of always running its full option.
+//! [`GoalStop`]: a learned skill that hands control back where its goal is reached or the
+//! rules take control from it ([`crate::handoff::hands_back`], the point past which the
+//! learning environments' skill episodes never run) instead of always running its full
+//! option.
 
 use crate::handoff;
 use crate::policy::{Command, Context, Policy, PolicyError};
 use crate::scripted::sensing::{self, Bend};
 use crate::skill::Skill;
 
-/// A skill policy whose [`Policy::done`] also says yes once the skill's hand-off goal holds
-/// for the bend the rules worked on when it was activated.
+/// A skill policy whose [`Policy::done`] also says yes once it hands back control
+/// ([`handoff::hands_back`]) for the bend the rules worked on when it was activated.
 pub struct GoalStop {
     skill: Skill,
     inner: Box<dyn Policy>,
@@ -45,13 +46,12 @@ impl Policy for GoalStop {
     }
 
     fn done(&self, ctx: &Context) -> bool {
-        let reached = || {
-            let (Some(bend), Some(world)) = (&self.bend, ctx.env.world()) else {
-                return false;
-            };
-            handoff::handed_over(self.skill, &sensing::sense(world), bend)
+        let handing_back = || {
+            ctx.env.world().is_some_and(|world| {
+                handoff::hands_back(self.skill, &sensing::sense(world), self.bend.as_ref())
+            })
         };
-        self.inner.done(ctx) || reached()
+        self.inner.done(ctx) || handing_back()
     }
 
     fn activity(&self) -> Option<String> {

@@ -338,6 +338,16 @@ pub fn moved_on(skill: Skill, s: &Sensed, bend: Option<&Bend>) -> Option<bool> {
     Some(s.holds() && (goal_reached(skill, s, b) || to_enter_turn || later_bend))
 }
 
+/// Whether `skill`, running since the rules' focus was `bend`, gives control back: it has
+/// handed over ([`handed_over`]) or the rules take control from it ([`moved_on`]). A skill
+/// episode of the learning work never runs past this point (it ends here, or has failed
+/// earlier), so the executor stops a learned skill's option here too: a learned Clamp Drive
+/// that ran on through its 30-step option past where the rules line the robot up for a
+/// climbing bend drove into the bend with its apex off and wedged there.
+pub fn hands_back(skill: Skill, s: &Sensed, bend: Option<&Bend>) -> bool {
+    bend.is_some_and(|b| handed_over(skill, s, b)) || moved_on(skill, s, bend).is_some()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -564,6 +574,24 @@ mod tests {
         assert!(!realigning(&at(0.97, 0.1), 0), "still lined up");
         assert!(!realigning(&at(0.8, 1.0), 0), "not yet at the bend");
         assert!(!realigning(&at(0.97, 1.0), 1), "another bend");
+    }
+
+    #[test]
+    fn a_clamp_drive_hands_back_where_the_rules_line_the_robot_up_for_a_climb() {
+        let climbing = Bend::climb(0, 1.0, 1.3, Vector::Y);
+        let at = |nose: Real, roll: Real| Sensed::straight_rolled_at(nose, roll, vec![climbing]);
+        let back = |nose, roll| hands_back(Skill::ClampDrive, &at(nose, roll), Some(&climbing));
+        assert!(!back(0.9, 1.0), "not yet at the bend");
+        assert!(
+            !goal_reached(Skill::ClampDrive, &at(0.97, 1.0), &climbing),
+            "its goal at a climbing bend is the tail through it"
+        );
+        assert!(
+            back(0.97, 1.0),
+            "apex off at the bend: the rules line it up"
+        );
+        assert!(!back(0.97, 0.1), "lined up: Clamp Drive takes the bend");
+        assert!(back(1.94, 0.1), "the tail through the bend: handed over");
     }
 
     #[test]

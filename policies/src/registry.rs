@@ -315,7 +315,8 @@ fn model_skills(card: &ModelCard, card_path: &Path, dir: &Path) -> Result<SkillS
     }
 }
 
-/// A learned `skill` that hands back control where its hand-off goal is reached.
+/// A learned `skill` that hands back control where its hand-off goal is reached or the rules
+/// take control from it.
 fn stopping_at_goal(skill: Skill, policy: Box<dyn Policy>) -> Box<dyn Policy> {
     Box::new(GoalStop::new(skill, policy))
 }

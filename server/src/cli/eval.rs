@@ -63,11 +63,12 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         wall_s,
         real_time_factor_per_core: report.total_sim_s() / wall_s.max(1e-9) / threads as f64,
     };
-    if args.json {
-        println!("{}", report_json(&report, &timing));
+    let text = if args.json {
+        format!("{}\n", report_json(&report, &timing))
     } else {
-        print!("{}", report_table(&report, &timing));
-    }
+        report_table(&report, &timing)
+    };
+    super::output::emit(&text)?;
     Ok(())
 }
 

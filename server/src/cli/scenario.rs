@@ -28,7 +28,7 @@ pub enum ScenarioCommand {
 pub fn run(cmd: ScenarioCommand) -> anyhow::Result<()> {
     match cmd {
         ScenarioCommand::List => {
-            print!("{}", list_table(&scenario::bundled()));
+            super::output::emit(&list_table(&scenario::bundled()))?;
             Ok(())
         }
         ScenarioCommand::Show {
@@ -37,11 +37,12 @@ pub fn run(cmd: ScenarioCommand) -> anyhow::Result<()> {
             json,
         } => {
             let sc = scenario::find(&which).with_context(|| format!("cannot show `{which}`"))?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&show_json(&sc, seed))?);
+            let text = if json {
+                format!("{}\n", serde_json::to_string_pretty(&show_json(&sc, seed))?)
             } else {
-                print!("{}", show_text(&sc, seed));
-            }
+                show_text(&sc, seed)
+            };
+            super::output::emit(&text)?;
             Ok(())
         }
     }

@@ -167,10 +167,10 @@ pub fn run(a: TableArgs) -> anyhow::Result<()> {
         );
         table(&a, &rows, &mut md);
     }
-    print!("{md}");
     if let Some(out) = &a.out {
         std::fs::write(out, &md).with_context(|| format!("cannot write {}", out.display()))?;
     }
+    super::output::emit(&md)?;
     Ok(())
 }
 

@@ -6,6 +6,7 @@ pub mod loadtest;
 pub mod output;
 pub mod scenario;
 pub mod serve;
+pub mod signal;
 pub mod table;
 #[cfg(feature = "train")]
 pub mod train;

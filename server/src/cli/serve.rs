@@ -137,32 +137,9 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         let manager = running.manager.clone();
         tokio::select! {
             r = running.task => { r??; }
-            _ = shutdown_signal() => { tracing::info!("shutting down"); }
+            _ = super::signal::interrupted() => { tracing::info!("shutting down"); }
         }
         manager.stop_all();
         Ok(())
     })
-}
-
-async fn shutdown_signal() {
-    let ctrl_c = tokio::signal::ctrl_c();
-    #[cfg(unix)]
-    {
-        let mut term =
-            match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-                Ok(t) => t,
-                Err(_) => {
-                    let _ = ctrl_c.await;
-                    return;
-                }
-            };
-        tokio::select! {
-            _ = ctrl_c => {}
-            _ = term.recv() => {}
-        }
-    }
-    #[cfg(not(unix))]
-    {
-        let _ = ctrl_c.await;
-    }
 }

@@ -3,6 +3,7 @@
 //! paper's Table III grid search.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -55,7 +56,8 @@ pub struct RunArgs {
     /// Do not export when finished.
     #[arg(long)]
     pub no_export: bool,
-    /// Stop (checkpointed, resumable) after this many minutes.
+    /// Stop (checkpointed, resumable) after this many minutes. Ctrl-C or SIGTERM stops the
+    /// same way after the current update; a second one quits at once.
     #[arg(long)]
     pub max_minutes: Option<f64>,
 }
@@ -170,6 +172,11 @@ fn one_run(args: RunArgs) -> anyhow::Result<()> {
     let deadline = args
         .max_minutes
         .map(|m| Instant::now() + Duration::from_secs_f64(m * 60.0));
+    let interrupted = super::signal::stop_flag(|| {
+        tracing::info!(
+            "interrupted: stopping after this update, with a checkpoint (again to quit at once)"
+        );
+    })?;
     tracing::info!(run = %run_dir.display(), config = %path.display(), "training {}", config.name);
     let pb = bar(config.total_steps);
     let outcome = run::train(
@@ -182,7 +189,7 @@ fn one_run(args: RunArgs) -> anyhow::Result<()> {
             pb.set_position(s.steps.min(config.total_steps));
             pb.set_message(message(s));
         },
-        || deadline.is_some_and(|d| Instant::now() >= d),
+        || interrupted.load(Ordering::SeqCst) || deadline.is_some_and(|d| Instant::now() >= d),
     );
     pb.finish();
     let outcome = outcome?;

@@ -31,10 +31,10 @@ pub async fn interrupted() {
     }
 }
 
-/// A flag raised by the first interrupt ([`interrupted`]), watched on a thread of its own;
-/// the second interrupt ends the process with status 130. `on_first` runs when the flag is
-/// raised (to tell the user what happens next).
-pub fn stop_flag(on_first: impl FnOnce() + Send + 'static) -> std::io::Result<Arc<AtomicBool>> {
+/// A flag raised by the first interrupt ([`interrupted`]), watched on a thread of its own,
+/// which then logs `what_next` for the user; the second interrupt ends the process with
+/// status 130.
+pub fn stop_flag(what_next: &'static str) -> std::io::Result<Arc<AtomicBool>> {
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
@@ -46,7 +46,7 @@ pub fn stop_flag(on_first: impl FnOnce() + Send + 'static) -> std::io::Result<Ar
             runtime.block_on(async {
                 interrupted().await;
                 raised.store(true, Ordering::SeqCst);
-                on_first();
+                tracing::info!("interrupted: {what_next} (again to quit at once)");
                 interrupted().await;
                 std::process::exit(QUIT_STATUS);
             })

@@ -172,11 +172,7 @@ fn one_run(args: RunArgs) -> anyhow::Result<()> {
     let deadline = args
         .max_minutes
         .map(|m| Instant::now() + Duration::from_secs_f64(m * 60.0));
-    let interrupted = super::signal::stop_flag(|| {
-        tracing::info!(
-            "interrupted: stopping after this update, with a checkpoint (again to quit at once)"
-        );
-    })?;
+    let interrupted = super::signal::stop_flag("stopping after this update, with a checkpoint")?;
     tracing::info!(run = %run_dir.display(), config = %path.display(), "training {}", config.name);
     let pb = bar(config.total_steps);
     let outcome = run::train(

@@ -74,25 +74,31 @@ pub(crate) fn write(dir: &Path, tensors: &Tensors, state: &impl Serialize) -> Fa
     write_atomic(&path, |p| write_file(p, json))
 }
 
-/// Reads the checkpoint in `dir` for a run under `config`: its state (which says what
-/// configuration made it) and its tensors; refuses a checkpoint of another configuration.
+/// Reads the checkpoint in `dir`: its state and its tensors, once `accept` has taken the
+/// state (it refuses, for example, a checkpoint of another configuration).
 pub(crate) fn read<S: DeserializeOwned>(
     dir: &Path,
-    config: &TrainConfig,
-    made_under: impl Fn(&S) -> &TrainConfig,
+    accept: impl Fn(&S) -> Fallible<()>,
 ) -> Fallible<(S, Tensors, PathBuf)> {
     let path = dir.join(STATE_FILE);
     let state: S = serde_json::from_str(&read_text(&path)?)
         .map_err(|source| LearnError::Json { path, source })?;
-    if !config.continues(made_under(&state)) {
-        return Err(LearnError::CheckpointMismatch {
-            dir: dir.to_path_buf(),
-        });
-    }
+    accept(&state)?;
     let path = dir.join(TENSORS_FILE);
     let tensors = candle_core::safetensors::load(&path, &candle_core::Device::Cpu)
         .map_err(tensors_error(&path))?;
     Ok((state, tensors, path))
+}
+
+/// Accepts a checkpoint in `dir` made under `made` for a run under `config` to continue.
+pub(crate) fn continues(config: &TrainConfig, made: &TrainConfig, dir: &Path) -> Fallible<()> {
+    if config.continues(made) {
+        Ok(())
+    } else {
+        Err(LearnError::CheckpointMismatch {
+            dir: dir.to_path_buf(),
+        })
+    }
 }
 
 /// Puts `learner`'s weights and Adam moments into `tensors`, their names after `prefix`.
@@ -167,11 +173,37 @@ pub fn exists(dir: &Path) -> bool {
 /// Loads the checkpoint in `dir` into a freshly built `trainer` of the same configuration;
 /// returns the wall time trained so far.
 pub fn load(trainer: &mut Trainer, dir: &Path) -> Fallible<f64> {
-    let (state, tensors, path) = read(dir, &trainer.config, |s: &TrainState| &s.config)?;
+    let (state, tensors, path) = read(dir, |s: &TrainState| {
+        continues(&trainer.config, &s.config, dir)
+    })?;
     take_learner(&tensors, "", &mut trainer.learner, state.adam_step, &path)?;
     trainer.progress = state.progress;
     trainer.rng = rng_from(state.rng);
     trainer.learner.norm = state.norm;
     trainer.envs.restore(state.envs)?;
     Ok(state.wall_s)
+}
+
+/// Starts a fresh `trainer` from the policy weights and observation statistics of the
+/// checkpoint in `dir`, an earlier stage's ([`TrainConfig::start_from`]); its optimiser,
+/// counters and sampling stay fresh. Returns the earlier stage's steps and wall time.
+pub fn start_from(trainer: &mut Trainer, dir: &Path) -> Fallible<(u64, f64)> {
+    let (state, tensors, path) = read(dir, |s: &TrainState| {
+        match trainer.config.cannot_start_from(&s.config) {
+            None => Ok(()),
+            Some(field) => Err(LearnError::StageMismatch {
+                dir: dir.to_path_buf(),
+                field,
+            }),
+        }
+    })?;
+    trainer
+        .learner
+        .net
+        .params
+        .load(&tensors)
+        .map_err(tensors_error(&path))?;
+    trainer.learner.norm = state.norm;
+    let steps = state.progress.steps + state.progress.earlier_steps;
+    Ok((steps, state.wall_s))
 }

@@ -68,6 +68,12 @@ pub struct TrainConfig {
     /// paper's rows train from scratch).
     #[serde(default)]
     pub warm_start: Option<WarmStartConfig>,
+    /// A curriculum stage: a fresh run starts from the policy's weights and observation
+    /// statistics in the checkpoint of this run directory (a run of the same regime, skill,
+    /// observation and network); its optimiser, counters and sampling start afresh, and its
+    /// card counts the earlier stage's steps and wall time.
+    #[serde(default)]
+    pub start_from: Option<String>,
 }
 
 /// Behaviour cloning (DAgger) as a warm start: round 0 records the expert driving, with
@@ -312,6 +318,30 @@ impl TrainConfig {
         strip(self) == strip(other)
     }
 
+    /// The first field, if any, in which a run under `self` cannot start from the weights of
+    /// a run made under `earlier` ([`TrainConfig::start_from`]): the policy must be the same
+    /// network over the same observation.
+    pub fn cannot_start_from(&self, earlier: &TrainConfig) -> Option<&'static str> {
+        let fields: [(bool, &'static str); 6] = [
+            (self.regime == earlier.regime, "regime"),
+            (self.skill == earlier.skill, "skill"),
+            (self.env.state_set == earlier.env.state_set, "env.state_set"),
+            (self.env.frame == earlier.env.frame, "env.frame"),
+            (self.env.depth == earlier.env.depth, "env.depth"),
+            (
+                NetConfig {
+                    start_holding: false,
+                    ..self.net.clone()
+                } == NetConfig {
+                    start_holding: false,
+                    ..earlier.net.clone()
+                },
+                "net",
+            ),
+        ];
+        fields.iter().find(|(same, _)| !same).map(|(_, f)| *f)
+    }
+
     /// Checks values that TOML types cannot; names the first bad field.
     pub fn validate(&self) -> Fallible<()> {
         let p = &self.ppo;
@@ -386,6 +416,13 @@ impl TrainConfig {
             if let Some((_, why)) = checks.iter().find(|(ok, _)| !ok) {
                 return Err(LearnError::config(*why));
             }
+        }
+        if self.start_from.is_some()
+            && (self.warm_start.is_some() || self.regime == Regime::HrlSimul)
+        {
+            return Err(LearnError::config(
+                "`start_from` is for regimes `srl`, `skill` and `master` without `warm_start`",
+            ));
         }
         if self.env.within_skills_from.is_some() && self.env.within.is_none() {
             return Err(LearnError::config(
@@ -489,6 +526,12 @@ state_set = "kinematic"
             .unwrap_err()
             .to_string()
             .contains("`env.stretch` needs `env.within`"));
+        let simul_stage = MINIMAL.replacen("[env]", "start_from = \"runs/earlier\"\n[env]", 1);
+        let simul_stage = simul_stage.replacen("regime = \"srl\"", "regime = \"hrl-simul\"", 1);
+        assert!(TrainConfig::from_toml(&simul_stage)
+            .unwrap_err()
+            .to_string()
+            .contains("`start_from` is for regimes"));
         let base = TrainConfig::from_toml(MINIMAL).unwrap();
         let renamed = TrainConfig {
             name: "other".into(),

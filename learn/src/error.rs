@@ -119,6 +119,17 @@ pub enum LearnError {
         /// The run directory holding the checkpoint.
         dir: PathBuf,
     },
+    /// A curriculum stage's `start_from` names a run whose policy is another network.
+    #[error(
+        "`start_from` names {}, a run whose `{field}` differs from this run's: a stage starts from a run of the same policy network over the same observation",
+        dir.display()
+    )]
+    StageMismatch {
+        /// The earlier stage's run directory.
+        dir: PathBuf,
+        /// The first configuration field that differs.
+        field: &'static str,
+    },
     /// Another live process is training in the run directory.
     #[error(
         "{} is in use by training process {pid}: wait for it or stop it (if no such run is going, delete {})",

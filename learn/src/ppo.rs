@@ -108,6 +108,10 @@ pub struct Progress {
     pub episodes: u64,
     /// The last [`CURVE_WINDOW`] finished episodes.
     pub recent: VecDeque<EpisodeStats>,
+    /// Steps of the earlier curriculum stages the run started from
+    /// ([`crate::config::TrainConfig::start_from`]).
+    #[serde(default)]
+    pub earlier_steps: u64,
 }
 
 impl Progress {

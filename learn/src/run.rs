@@ -220,6 +220,12 @@ impl Run for Trainer {
             "{} PPO updates on {} envs",
             self.progress.updates, c.num_envs
         );
+        if let Some(earlier) = &c.start_from {
+            notes = format!(
+                "a curriculum stage started from the policy of {earlier} ({} steps before it), then {notes}",
+                self.progress.earlier_steps
+            );
+        }
         if let Some(w) = &c.warm_start {
             notes = format!(
                 "warm-started by behaviour cloning of the `{}` expert (DAgger: {} labelled steps in {} rounds, see {WARM_START_FILE} in the run directory), then {notes}",
@@ -231,7 +237,7 @@ impl Run for Trainer {
             &c.name,
             role,
             c.skill,
-            self.progress.steps,
+            self.progress.steps + self.progress.earlier_steps,
             made,
             skills,
             &notes,
@@ -319,6 +325,10 @@ pub fn trainer(config: &TrainConfig, run_dir: &Path) -> Fallible<(Box<dyn Run>, 
     let mut t = Trainer::new(config.clone(), envs, depth)?;
     let wall = if resume {
         checkpoint::load(&mut t, run_dir)?
+    } else if let Some(earlier) = &config.start_from {
+        let (steps, wall) = checkpoint::start_from(&mut t, Path::new(earlier))?;
+        t.progress.earlier_steps = steps;
+        wall
     } else {
         if let Some(modes) = held_modes(config) {
             let action = hold::hold_action(&modes, t.envs.obs(), &env_config(config).robot);

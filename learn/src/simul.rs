@@ -373,7 +373,9 @@ pub fn save(t: &SimulTrainer, wall_s: f64, dir: &Path) -> Fallible<()> {
 /// Loads the HRL SIMUL checkpoint in `dir` into a fresh trainer of the same configuration;
 /// returns the wall time trained so far.
 pub fn load(t: &mut SimulTrainer, dir: &Path) -> Fallible<f64> {
-    let (state, tensors, path) = checkpoint::read(dir, &t.config, |s: &SimulState| &s.config)?;
+    let (state, tensors, path) = checkpoint::read(dir, |s: &SimulState| {
+        checkpoint::continues(&t.config, &s.config, dir)
+    })?;
     let names: Vec<String> = t.learners().into_iter().map(|(n, _)| n).collect();
     let mut all: Vec<&mut Learner> = vec![&mut t.master];
     all.extend(t.skills.iter_mut());

@@ -51,6 +51,11 @@ fn train_to_end(config: &TrainConfig, dir: &std::path::Path) -> pirate_learn::ru
     .unwrap()
 }
 
+/// Trains `config` in `run_dir` to its end without exporting; the error, if it is refused.
+fn refusal(config: &TrainConfig, run_dir: &std::path::Path) -> Option<LearnError> {
+    train(config, run_dir, None, "test", "inline", |_, _| {}, || false).err()
+}
+
 #[test]
 fn a_run_trains_resumes_and_exports_a_model_that_drives() {
     let tmp = temp_dir("learning");
@@ -86,17 +91,9 @@ fn a_run_trains_resumes_and_exports_a_model_that_drives() {
     // A checkpoint of another configuration is refused, not silently mixed in.
     let mut other = config(200);
     other.seed = 10;
-    let refused = train(
-        &other,
-        &run_dir,
-        None,
-        "test",
-        "inline",
-        |_, _| {},
-        || false,
-    );
+    let refused = refusal(&other, &run_dir);
     assert!(
-        matches!(refused, Err(LearnError::CheckpointMismatch { .. })),
+        matches!(refused, Some(LearnError::CheckpointMismatch { .. })),
         "{refused:?}"
     );
     // Raising total_steps extends the finished run.
@@ -123,6 +120,51 @@ fn a_run_trains_resumes_and_exports_a_model_that_drives() {
     let result = run_episode(&sc, &env_config(&config(200)), policy.as_mut(), 3).unwrap();
     assert_eq!(result.steps, 60);
     assert!(result.distance_m.is_finite());
+}
+
+/// The observation statistics' count in the checkpoint of the run in `dir`.
+fn norm_count(dir: &std::path::Path) -> f64 {
+    let state = std::fs::read_to_string(dir.join("run").join(pirate_learn::checkpoint::STATE_FILE))
+        .unwrap();
+    let state: serde_json::Value = serde_json::from_str(&state).unwrap();
+    state["norm"]["count"].as_f64().unwrap()
+}
+
+#[test]
+fn a_curriculum_stage_starts_from_an_earlier_runs_policy_and_counts_its_steps() {
+    let tmp = temp_dir("learning-stage");
+    let (first, second) = (tmp.path().join("first"), tmp.path().join("second"));
+    let earlier = train_to_end(&config(100), &first);
+    let mut stage = config(100);
+    stage.name = "tiny-srl-stage".into();
+    stage.seed = 10;
+    stage.start_from = Some(first.join("run").display().to_string());
+    let later = train_to_end(&stage, &second);
+    // The observation statistics carry over: the stage folds its steps into the earlier ones.
+    let (before, after) = (norm_count(&first), norm_count(&second));
+    assert!(
+        before >= 100.0 && after >= before + 100.0,
+        "{before} {after}"
+    );
+    assert!(later.wall_s >= earlier.wall_s);
+    let card: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(later.card.unwrap()).unwrap()).unwrap();
+    assert_eq!(card["training"]["steps"], 200, "{card}");
+    assert!(
+        card["notes"].as_str().unwrap().contains("curriculum stage"),
+        "{card}"
+    );
+    // A stage of another network is refused, naming the field.
+    let mut wider = stage.clone();
+    wider.net.trunk = 16;
+    let refused = refusal(&wider, &tmp.path().join("third"));
+    assert!(
+        matches!(
+            refused,
+            Some(LearnError::StageMismatch { field: "net", .. })
+        ),
+        "{refused:?}"
+    );
 }
 
 /// The learning-curve plot of two seeds' `curve.csv` (the training run's columns).

@@ -5,7 +5,7 @@
 //! an [`Actuation`]; none is a second environment type.
 
 use pirate_sim::env::{
-    Action, Actuation, Env, EnvConfig, Environment, Info, ResetNeeded, RewardTerms, Step,
+    Action, Actuation, EndReason, Env, EnvConfig, Environment, Info, ResetNeeded, RewardTerms, Step,
 };
 use pirate_sim::scenario::{self, Scenario};
 
@@ -282,6 +282,7 @@ impl Environment for MasterEnv {
             ..RewardTerms::default()
         };
         let (mut terminated, mut truncated) = (false, false);
+        let mut failure = None;
         for n in 0..OPTION_STEPS {
             let ctx = Context {
                 obs: &self.obs,
@@ -290,7 +291,16 @@ impl Environment for MasterEnv {
             if n > 0 && policy.done(&ctx) {
                 break;
             }
-            let action = policy.act(&ctx).map_or([0.0; 12], |cmd| *cmd.action());
+            let action = match policy.act(&ctx) {
+                Ok(cmd) => *cmd.action(),
+                Err(e) => {
+                    let detail = format!("the frozen {} skill failed: {e}", skill.name());
+                    tracing::warn!("{detail}; the episode ends");
+                    failure = Some(detail);
+                    truncated = true;
+                    break;
+                }
+            };
             let step = step_as(env, Some(skill), &action)?;
             terms.add(&step.info.reward_terms);
             self.obs = step.obs;
@@ -304,11 +314,28 @@ impl Environment for MasterEnv {
             reward: terms.total(),
             terminated,
             truncated,
-            info: Info {
-                reward_terms: terms,
-                ..env.info()
-            },
+            info: policy_failed(
+                Info {
+                    reward_terms: terms,
+                    ..env.info()
+                },
+                failure,
+            ),
         })
+    }
+}
+
+/// `info` of a step that ends the episode because a policy failed with `failure`, or `info`
+/// as it is without one: the end reason names the failure, and the learner is not charged
+/// for it (the step is truncated, not terminated).
+fn policy_failed(info: Info, failure: Option<String>) -> Info {
+    match failure {
+        Some(detail) => Info {
+            end: Some(EndReason::PolicyError),
+            end_detail: Some(detail),
+            ..info
+        },
+        None => info,
     }
 }
 
@@ -398,5 +425,37 @@ mod tests {
             assert_eq!(b.info.reward_terms.penalty, -0.5);
             assert!((a.reward - 0.5 - b.reward).abs() < 1e-5);
         }
+    }
+
+    /// A skill that cannot act: it names its fault.
+    struct Broken;
+
+    impl Policy for Broken {
+        fn act(
+            &mut self,
+            _ctx: &Context,
+        ) -> Result<pirate_policies::policy::Command, pirate_policies::policy::PolicyError>
+        {
+            Err(pirate_policies::policy::PolicyError::ObservationLength { want: 3, got: 89 })
+        }
+    }
+
+    #[test]
+    fn a_skill_that_fails_ends_the_masters_episode_naming_the_failure() {
+        let mut skills = frozen_skills("scripted").unwrap();
+        skills[Skill::EnterTurn.index()] = Box::new(Broken);
+        let mut env =
+            MasterEnv::new(&["straight-2m".to_string()], &EnvConfig::default(), skills).unwrap();
+        env.reset(7);
+        let fine = env.step(&[Skill::ClampDrive.index() as f32]).unwrap();
+        assert!(!fine.truncated && fine.info.end.is_none());
+        let failed = env.step(&[Skill::EnterTurn.index() as f32]).unwrap();
+        assert!(failed.truncated && !failed.terminated);
+        assert_eq!(failed.info.end, Some(EndReason::PolicyError));
+        let detail = failed.info.end_detail.unwrap();
+        assert!(
+            detail.contains("enter-turn") && detail.contains("89 values"),
+            "{detail}"
+        );
     }
 }

@@ -309,33 +309,23 @@ impl Environment for MasterEnv {
                 break;
             }
         }
+        let mut info = Info {
+            reward_terms: terms,
+            ..env.info()
+        };
+        // A failed skill ends the episode truncated (the master is not charged for it), the
+        // end reason naming the failure.
+        if failure.is_some() {
+            info.end = Some(EndReason::PolicyError);
+            info.end_detail = failure;
+        }
         Ok(Step {
             obs: self.obs.clone(),
             reward: terms.total(),
             terminated,
             truncated,
-            info: policy_failed(
-                Info {
-                    reward_terms: terms,
-                    ..env.info()
-                },
-                failure,
-            ),
+            info,
         })
-    }
-}
-
-/// `info` of a step that ends the episode because a policy failed with `failure`, or `info`
-/// as it is without one: the end reason names the failure, and the learner is not charged
-/// for it (the step is truncated, not terminated).
-fn policy_failed(info: Info, failure: Option<String>) -> Info {
-    match failure {
-        Some(detail) => Info {
-            end: Some(EndReason::PolicyError),
-            end_detail: Some(detail),
-            ..info
-        },
-        None => info,
     }
 }
 

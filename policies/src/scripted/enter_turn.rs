@@ -17,10 +17,10 @@
 //! takes such a bend. Re-activated for the same bend, it goes on where
 //! it stopped; after another skill ran in between, it starts over.
 
-use super::sensing::{sense, Sensed};
+use super::sensing::{sense, Bend, Sensed};
 use super::{
     open_speed, world, Joints, TurnState, ALIGNED_BELOW, ALIGN_ABOVE, CLAMP_SPEED, CLAMP_TIMEOUT,
-    PHASE_TIMEOUT, STRAIGHT,
+    PHASE_TIMEOUT, STRAIGHT, TIGHT_RADIUS_M,
 };
 use crate::handoff;
 use crate::policy::{Command, Context, Policy, PolicyError};
@@ -62,6 +62,15 @@ fn lined_up(st: &State, s: &Sensed) -> bool {
     s.bends
         .get(st.bend)
         .is_some_and(|b| handoff::goal_reached(Skill::EnterTurn, s, b))
+}
+
+/// Whether J2 and J4 give way while the front V pulls: in a tight rising bend (radius below
+/// [`TIGHT_RADIUS_M`]), once the nose is out of it. Held at their set-points there they
+/// keep the middle modules from wrapping round the inner corner and the pull stalls with
+/// the nose just past the bend (development seeds of `dynamic-diameters` at 80–85 mm); set
+/// to where they are each step, they go where the pipe bends them.
+fn follows(b: &Bend, s: &Sensed) -> bool {
+    b.rises() && b.radius() < TIGHT_RADIUS_M && s.nose_s > b.s_end
 }
 
 /// The J3 that turns the front V's apex on by `roll_error` from `j3`, inside J3's range (±π):
@@ -169,6 +178,10 @@ impl Policy for EnterTurn {
         a[11] = j.camera(0.0);
         if st.phase == Phase::Drive {
             a[..3].fill(1.0);
+            if s.bends.get(st.bend).is_some_and(|b| follows(b, &s)) {
+                a[7] = j.bend(q[1]);
+                a[9] = j.bend(q[3]);
+            }
         }
         self.state = Some(st);
         Ok(Command::of_skill(Skill::EnterTurn, &a))
@@ -182,6 +195,39 @@ impl Policy for EnterTurn {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rapier3d::math::Vector;
+    use std::f32::consts::{FRAC_1_SQRT_2, FRAC_PI_2};
+
+    #[test]
+    fn j2_and_j4_give_way_only_once_the_nose_is_out_of_a_tight_rising_bend() {
+        let bend = |radius: Real, inward| Bend::level(0, 1.0, 1.0 + FRAC_PI_2 * radius, inward);
+        let up_80mm = bend(0.08, Vector::Z);
+        assert!((up_80mm.radius() - 0.08).abs() < 1e-6);
+        let beyond = up_80mm.s_end + 0.05;
+        assert!(follows(
+            &up_80mm,
+            &Sensed::straight_at(beyond, vec![up_80mm])
+        ));
+        assert!(
+            !follows(
+                &up_80mm,
+                &Sensed::straight_at(up_80mm.s_end - 0.02, vec![up_80mm])
+            ),
+            "the nose still in the bend"
+        );
+        let up_90mm = bend(0.09, Vector::Z);
+        assert!(
+            !follows(&up_90mm, &Sensed::straight_at(beyond, vec![up_90mm])),
+            "1D in 90 mm pipe is not tight"
+        );
+        let left_80mm = bend(0.08, Vector::Y);
+        assert!(
+            !follows(&left_80mm, &Sensed::straight_at(beyond, vec![left_80mm])),
+            "a level bend does not rise"
+        );
+        let rolled = bend(0.08, Vector::new(0.0, FRAC_1_SQRT_2, FRAC_1_SQRT_2));
+        assert!(rolled.rises(), "an up bend rolled by 45° rises");
+    }
 
     #[test]
     fn a_rotation_past_the_end_of_j3s_range_goes_the_other_way_round() {

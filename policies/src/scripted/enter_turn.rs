@@ -56,6 +56,15 @@ fn climbing(st: &State, s: &Sensed) -> bool {
     s.bends.get(st.bend).is_some_and(|b| b.climbing)
 }
 
+/// Whether the front V has had the time to close, so that the rear V may open: always before
+/// a level bend; before a climbing one, in vertical pipe, once it has clamped for
+/// `settle_steps`, the time J1 takes to close from straight to its hold angle. A front V
+/// that still closed when the rear let go slid down the pipe, and Clamp Drive then pushed it
+/// into the bend with the two halves' planes apart.
+fn settled(st: &State, s: &Sensed, settle_steps: u32) -> bool {
+    !climbing(st, s) || st.steps >= settle_steps
+}
+
 /// Whether the robot is lined up for the climbing bend being turned into (Enter Turn's goal
 /// there).
 fn lined_up(st: &State, s: &Sensed) -> bool {
@@ -86,8 +95,14 @@ fn rotation_target(j3: Real, roll_error: Real) -> Real {
     }
 }
 
-/// The phase after this step's, if it changes; `outer_clamp` is J1's clamp angle in this pipe.
-fn next_phase(st: &State, target_j3: Real, outer_clamp: Real, s: &Sensed) -> Option<Phase> {
+/// The phase after this step's, if it changes; `outer_clamp` is J1's clamp angle in this pipe
+/// and `settle_steps` the time J1 takes to close to its hold angle.
+fn next_phase(
+    st: &State,
+    target_j3: Real,
+    (outer_clamp, settle_steps): (Real, u32),
+    s: &Sensed,
+) -> Option<Phase> {
     let q = &s.joints;
     let timed_out = st.steps >= PHASE_TIMEOUT;
     match st.phase {
@@ -98,8 +113,9 @@ fn next_phase(st: &State, target_j3: Real, outer_clamp: Real, s: &Sensed) -> Opt
             Some(Phase::ClampFront)
         }
         Phase::ClampFront
-            if (s.grips(0, outer_clamp) && st.steps >= 6)
-                || (timed_out && s.pressed[0] && s.pressed[1]) =>
+            if settled(st, s, settle_steps)
+                && ((s.grips(0, outer_clamp) && st.steps >= 6)
+                    || (timed_out && s.pressed[0] && s.pressed[1])) =>
         {
             Some(Phase::OpenRear)
         }
@@ -147,7 +163,8 @@ impl Policy for EnterTurn {
         let next = if stuck {
             Some(Phase::ClampFront)
         } else {
-            next_phase(&st, self.target_j3, j.clamp().0, &s)
+            let settle_steps = j.closing_steps(j.hold().0, ctx.env.config().control_dt);
+            next_phase(&st, self.target_j3, (j.clamp().0, settle_steps), &s)
         };
         if st.advance(ctx, &s, next) && st.phase == Phase::Rotate {
             self.target_j3 = rotation_target(s.joints[2], s.front_roll_error.unwrap_or(0.0));
@@ -197,6 +214,28 @@ mod tests {
     use super::*;
     use rapier3d::math::Vector;
     use std::f32::consts::{FRAC_1_SQRT_2, FRAC_PI_2};
+
+    #[test]
+    fn before_a_climbing_bend_the_rear_opens_only_after_the_front_vs_closing_time() {
+        let climb = Bend::climb(0, 1.0, 1.2, Vector::Y);
+        let level = Bend::level(0, 1.0, 1.2, Vector::Y);
+        let st = |steps| State {
+            bend: 0,
+            last_step: 0,
+            phase: Phase::ClampFront,
+            steps,
+            hold_j3: 0.0,
+            best_s: 0.9,
+            since_best: 0,
+        };
+        let at = |bend| Sensed::straight_at(0.9, vec![bend]);
+        assert!(
+            settled(&st(0), &at(level), 45),
+            "a level bend does not wait"
+        );
+        assert!(!settled(&st(44), &at(climb), 45));
+        assert!(settled(&st(45), &at(climb), 45));
+    }
 
     #[test]
     fn j2_and_j4_give_way_only_once_the_nose_is_out_of_a_tight_rising_bend() {

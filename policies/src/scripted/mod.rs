@@ -231,6 +231,12 @@ impl<'a> Joints<'a> {
         self.clamp
     }
 
+    /// Control steps of `control_dt` (s) a V takes to close from straight to `angle` (rad)
+    /// at [`CLAMP_SPEED`] (a velocity-mode action is a share of the joint's top speed).
+    fn closing_steps(&self, angle: Real, control_dt: Real) -> u32 {
+        (angle / (CLAMP_SPEED * self.p.bending.max_speed * control_dt)).ceil() as u32
+    }
+
     /// J4 while the rear V clamps and drives through a bend: [`EXIT_J4_EXTRA`] past its
     /// straight clamp angle, more in pipe wider than [`EXIT_J4_FROM_D`].
     fn exit_j4(&self) -> Real {

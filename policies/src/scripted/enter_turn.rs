@@ -100,7 +100,8 @@ fn rotation_target(j3: Real, roll_error: Real) -> Real {
 fn next_phase(
     st: &State,
     target_j3: Real,
-    (outer_clamp, settle_steps): (Real, u32),
+    outer_clamp: Real,
+    settle_steps: u32,
     s: &Sensed,
 ) -> Option<Phase> {
     let q = &s.joints;
@@ -164,7 +165,7 @@ impl Policy for EnterTurn {
             Some(Phase::ClampFront)
         } else {
             let settle_steps = j.closing_steps(j.hold().0, ctx.env.config().control_dt);
-            next_phase(&st, self.target_j3, (j.clamp().0, settle_steps), &s)
+            next_phase(&st, self.target_j3, j.clamp().0, settle_steps, &s)
         };
         if st.advance(ctx, &s, next) && st.phase == Phase::Rotate {
             self.target_j3 = rotation_target(s.joints[2], s.front_roll_error.unwrap_or(0.0));

@@ -73,13 +73,14 @@ fn lined_up(st: &State, s: &Sensed) -> bool {
         .is_some_and(|b| handoff::goal_reached(Skill::EnterTurn, s, b))
 }
 
-/// Whether J2 and J4 give way while the front V pulls: in a tight rising bend (radius below
+/// Whether J2 and J4 give way while the front V pulls: in a tight bend (radius below
 /// [`TIGHT_RADIUS_M`]), once the nose is out of it. Held at their set-points there they
 /// keep the middle modules from wrapping round the inner corner and the pull stalls with
-/// the nose just past the bend (development seeds of `dynamic-diameters` at 80–85 mm); set
-/// to where they are each step, they go where the pipe bends them.
+/// the nose just past the bend (development seeds of `dynamic-diameters` and
+/// `dynamic-mixed` at 80–85 mm, in rising bends and, out of tilted pipe, in level ones);
+/// set to where they are each step, they go where the pipe bends them.
 fn follows(b: &Bend, s: &Sensed) -> bool {
-    b.rises() && b.radius() < TIGHT_RADIUS_M && s.nose_s > b.s_end
+    b.radius() < TIGHT_RADIUS_M && s.nose_s > b.s_end
 }
 
 /// The J3 that turns the front V's apex on by `roll_error` from `j3`, inside J3's range (±π):
@@ -214,7 +215,7 @@ impl Policy for EnterTurn {
 mod tests {
     use super::*;
     use rapier3d::math::Vector;
-    use std::f32::consts::{FRAC_1_SQRT_2, FRAC_PI_2};
+    use std::f32::consts::FRAC_PI_2;
 
     #[test]
     fn before_a_climbing_bend_the_rear_opens_only_after_the_front_vs_closing_time() {
@@ -239,7 +240,7 @@ mod tests {
     }
 
     #[test]
-    fn j2_and_j4_give_way_only_once_the_nose_is_out_of_a_tight_rising_bend() {
+    fn j2_and_j4_give_way_only_once_the_nose_is_out_of_a_tight_bend() {
         let bend = |radius: Real, inward| Bend::level(0, 1.0, 1.0 + FRAC_PI_2 * radius, inward);
         let up_80mm = bend(0.08, Vector::Z);
         assert!((up_80mm.radius() - 0.08).abs() < 1e-6);
@@ -262,11 +263,9 @@ mod tests {
         );
         let left_80mm = bend(0.08, Vector::Y);
         assert!(
-            !follows(&left_80mm, &Sensed::straight_at(beyond, vec![left_80mm])),
-            "a level bend does not rise"
+            follows(&left_80mm, &Sensed::straight_at(beyond, vec![left_80mm])),
+            "a level bend as tight as that too"
         );
-        let rolled = bend(0.08, Vector::new(0.0, FRAC_1_SQRT_2, FRAC_1_SQRT_2));
-        assert!(rolled.rises(), "an up bend rolled by 45° rises");
     }
 
     #[test]

@@ -47,9 +47,9 @@ pub const EXIT_J4_PER_M: Real = 24.0;
 /// The most J4 closes past its clamp angle in a bend (rad).
 pub const EXIT_J4_MAX_EXTRA: Real = 0.6;
 
-/// Centreline radius (m) below which a rising bend is tight: the front V pulls the middle
-/// modules round it only with J2 and J4 giving way (see `enter_turn`). A 1D bend in pipe of
-/// 80–85 mm needs it, one of 90 mm or more does not (static 1D up bends, measured).
+/// Centreline radius (m) below which a bend is tight: the front V pulls the middle modules
+/// round it only with J2 and J4 giving way (see `enter_turn`). A 1D bend in pipe of 80–85 mm
+/// needs it, one of 90 mm or more does not (static 1D up bends, measured).
 pub const TIGHT_RADIUS_M: Real = 0.0875;
 
 /// Roll or J3 error above which a half is turned into line first (rad, ~4°).

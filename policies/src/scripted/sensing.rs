@@ -14,10 +14,6 @@ use rapier3d::math::{Real, Vector};
 /// more often than Clamp Drive does.
 pub const CLIMBING_ABOVE: Real = 0.8;
 
-/// Upward component of a bend's inward direction above which it [rises](Bend::rises): up
-/// bends, and up bends rolled by 45° in the networks that draw rolls in 45° steps.
-pub const RISES_ABOVE: Real = 0.5;
-
 /// Whether `seg` is entered climbing: the pipe into it rises at more than [`CLIMBING_ABOVE`].
 pub fn enters_climbing(seg: &PlacedSegment) -> bool {
     (seg.pose.rotation * Vector::X).z > CLIMBING_ABOVE
@@ -56,12 +52,6 @@ impl Bend {
     /// Centreline radius (m): every bend is a quarter turn, so its arclength over π/2.
     pub fn radius(&self) -> Real {
         (self.s_end - self.s_start) / std::f32::consts::FRAC_PI_2
-    }
-
-    /// Whether the bend turns upwards, against gravity (its centre of curvature lies more
-    /// above the entry than to the side): the front V hauls the rest of the robot up it.
-    pub fn rises(&self) -> bool {
-        self.inward.z > RISES_ABOVE
     }
 
     /// A climbing bend (out of a vertical section), otherwise as [`Bend::level`].

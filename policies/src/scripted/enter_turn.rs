@@ -46,6 +46,9 @@ pub struct EnterTurn {
     state: Option<State>,
     /// J3 that puts the front V's apex to the bend's outside (set when rotating begins).
     target_j3: Real,
+    /// J4 and J5 while the rear V holds the robot alone, before the front V has clamped
+    /// (set when the skill starts, see [`rear_hold`]).
+    rear_hold: (Real, Real),
 }
 
 type State = TurnState<Phase>;
@@ -81,6 +84,22 @@ fn lined_up(st: &State, s: &Sensed) -> bool {
 /// set to where they are each step, they go where the pipe bends them.
 fn follows(b: &Bend, s: &Sensed) -> bool {
     b.radius() < TIGHT_RADIUS_M && s.nose_s > b.s_end
+}
+
+/// J4 and J5 (rad) at which the rear V holds the robot while the front V opens, rotates and
+/// clamps: its hold angles `hold` (inner, outer), or, if the skill starts with the front V
+/// not gripping and the rear V gripping folded further (Exit Turn's bend pose, when the rules
+/// hand the robot on to the next bend before the tail is through), where it is. Opened back
+/// to the hold angles there, the rear V let go of the wall with nothing else holding, and in
+/// vertical pipe the robot slid back into the bend it had left (development seed 24 of
+/// `dynamic-diameters`).
+fn rear_hold(s: &Sensed, outer_clamp: Real, hold: (Real, Real)) -> (Real, Real) {
+    let (inner, outer) = hold;
+    if s.grips(1, outer_clamp) && !s.grips(0, outer_clamp) {
+        (s.joints[3].max(inner), s.joints[4].max(outer))
+    } else {
+        hold
+    }
 }
 
 /// The J3 that turns the front V's apex on by `roll_error` from `j3`, inside J3's range (±π):
@@ -157,8 +176,10 @@ impl Policy for EnterTurn {
                 Phase::ClampFront
             }
         });
+        let (outer_hold, inner_hold) = j.hold();
         if fresh {
             self.target_j3 = s.joints[2];
+            self.rear_hold = rear_hold(&s, j.clamp().0, (inner_hold, outer_hold));
         }
         let stuck = st.stuck(&s, st.phase == Phase::Drive);
         // A stuck pull re-clamps the front V (pulled out of shape by its wheels) and pulls again.
@@ -171,7 +192,6 @@ impl Policy for EnterTurn {
         if st.advance(ctx, &s, next) && st.phase == Phase::Rotate {
             self.target_j3 = rotation_target(s.joints[2], s.front_roll_error.unwrap_or(0.0));
         }
-        let (outer_hold, inner_hold) = j.hold();
         let q = &s.joints;
         let mut a = [0.0; 12];
         let front_open = matches!(st.phase, Phase::OpenFront | Phase::Rotate);
@@ -187,13 +207,13 @@ impl Policy for EnterTurn {
             Phase::AlignRear | Phase::Drive | Phase::ClampRear => j.rotation(0.0),
             _ => j.rotation(st.hold_j3),
         };
-        if matches!(st.phase, Phase::OpenRear | Phase::AlignRear | Phase::Drive) {
-            a[9] = j.bend(0.0);
-            a[10] = j.bend(0.0);
-        } else {
-            a[9] = j.bend(inner_hold);
-            a[10] = j.bend(outer_hold);
-        }
+        let (rear_inner, rear_outer) = match st.phase {
+            Phase::OpenRear | Phase::AlignRear | Phase::Drive => (0.0, 0.0),
+            Phase::ClampRear => (inner_hold, outer_hold),
+            Phase::OpenFront | Phase::Rotate | Phase::ClampFront => self.rear_hold,
+        };
+        a[9] = j.bend(rear_inner);
+        a[10] = j.bend(rear_outer);
         a[11] = j.camera(0.0);
         if st.phase == Phase::Drive {
             a[..3].fill(1.0);
@@ -237,6 +257,39 @@ mod tests {
         );
         assert!(!settled(&st(44), &at(climb), 45));
         assert!(settled(&st(45), &at(climb), 45));
+    }
+
+    #[test]
+    fn a_rear_v_holding_alone_folded_is_held_where_it_is() {
+        let hold = (0.5, 1.0);
+        let outer_clamp = 0.9;
+        let mut s = Sensed::straight_at(1.0, Vec::new());
+        s.joints = [0.0, 0.0, 0.0, 0.7, 1.1, 0.0];
+        s.clamped = [false, true];
+        s.pressed = [false, false, false, true, true, true];
+        assert_eq!(
+            rear_hold(&s, outer_clamp, hold),
+            (0.7, 1.1),
+            "front open, rear folded past its hold angles"
+        );
+        s.joints[3] = 0.3;
+        assert_eq!(
+            rear_hold(&s, outer_clamp, hold),
+            (0.5, 1.1),
+            "never held less closed than its hold angle"
+        );
+        let mut both = s.clone();
+        both.clamped = [true, true];
+        both.pressed = [true; 6];
+        assert_eq!(
+            rear_hold(&both, outer_clamp, hold),
+            hold,
+            "the front V grips too"
+        );
+        let mut neither = s;
+        neither.clamped = [false, false];
+        neither.pressed = [false; 6];
+        assert_eq!(rear_hold(&neither, outer_clamp, hold), hold);
     }
 
     #[test]

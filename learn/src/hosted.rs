@@ -147,8 +147,9 @@ impl HostedSkillEnv {
                     match self.host.act(&ctx) {
                         Ok(c) => c,
                         Err(e) => {
-                            tracing::warn!("host agent failed, the episode ends: {e}");
-                            return Handover::Ended(self.end_now(terms));
+                            let detail = format!("the host agent failed: {e}");
+                            tracing::warn!("{detail}; the episode ends");
+                            return Handover::Ended(self.end_now(terms, detail));
                         }
                     }
                 }
@@ -169,8 +170,9 @@ impl HostedSkillEnv {
             let step = match step_as(self.pipes.env_mut(), command.skill, command.action()) {
                 Ok(step) => step,
                 Err(e) => {
-                    tracing::warn!("host agent could not step, the episode ends: {e}");
-                    return Handover::Ended(self.end_now(terms));
+                    let detail = format!("the host agent could not step: {e}");
+                    tracing::warn!("{detail}; the episode ends");
+                    return Handover::Ended(self.end_now(terms, detail));
                 }
             };
             terms.add(&step.info.reward_terms);
@@ -181,16 +183,21 @@ impl HostedSkillEnv {
         }
     }
 
-    /// A terminal step at the current state (the host could not go on), paying `terms`.
-    fn end_now(&mut self, terms: RewardTerms) -> Step {
+    /// The step that ends the episode at the current state because the host could not go on
+    /// (`detail` says why), paying `terms`: truncated, since the trained skill did not end
+    /// it, with [`EndReason::PolicyError`] and `detail` as its end.
+    fn end_now(&mut self, terms: RewardTerms, detail: String) -> Step {
         self.over = true;
+        let mut info = self.pipes.env().info();
+        info.end = Some(EndReason::PolicyError);
+        info.end_detail = Some(detail);
         paid(
             Step {
                 obs: self.obs.clone(),
                 reward: 0.0,
-                terminated: true,
-                truncated: false,
-                info: self.pipes.env().info(),
+                terminated: false,
+                truncated: true,
+                info,
             },
             terms,
         )
@@ -388,7 +395,11 @@ impl Environment for HostedSkillEnv {
 
     fn step(&mut self, values: &[f32]) -> Result<Step, ResetNeeded> {
         if self.over {
-            return Ok(self.end_now(RewardTerms::default()));
+            let detail = format!(
+                "no {} episode is running (it ended, or the reset reached none): reset",
+                self.skill.name()
+            );
+            return Ok(self.end_now(RewardTerms::default(), detail));
         }
         self.pending = None;
         let step = step_as(self.pipes.env_mut(), Some(self.skill), &to_action(values))?;
@@ -494,6 +505,55 @@ mod tests {
         );
         assert!(last.info.progress_m > 2.0);
         assert!(steps < 2000, "{steps} Enter Turn steps");
+    }
+
+    /// The scripted agent, failing whenever it would run Exit Turn.
+    struct FailsAtExitTurn(Box<dyn Policy>);
+
+    impl Policy for FailsAtExitTurn {
+        fn reset(&mut self, seed: u64) {
+            self.0.reset(seed);
+        }
+
+        fn act(&mut self, ctx: &Context) -> Result<Command, pirate_policies::policy::PolicyError> {
+            let command = self.0.act(ctx)?;
+            if command.skill == Some(Skill::ExitTurn) {
+                return Err(pirate_policies::policy::PolicyError::Other(
+                    "exit turn is broken".into(),
+                ));
+            }
+            Ok(command)
+        }
+    }
+
+    #[test]
+    fn a_host_that_fails_ends_the_episode_truncated_naming_the_failure() {
+        let scripted = registry::Registry::bundled().agent("scripted").unwrap();
+        let host = Box::new(FailsAtExitTurn(scripted));
+        let scenarios = vec!["bend-1d".to_string()];
+        let mut env =
+            HostedSkillEnv::new(&scenarios, &EnvConfig::default(), host, Skill::EnterTurn).unwrap();
+        env.reset(1000);
+        let mut last = None;
+        for _ in 0..3000 {
+            let label = env.expert_action().unwrap();
+            let step = env.step(&label).unwrap();
+            if step.terminated || step.truncated {
+                last = Some(step);
+                break;
+            }
+        }
+        let last = last.expect("the episode ended");
+        assert!(last.truncated && !last.terminated, "{:?}", last.info.end);
+        assert_eq!(last.info.end, Some(EndReason::PolicyError));
+        let detail = last.info.end_detail.clone().unwrap();
+        assert!(detail.contains("exit turn is broken"), "{detail}");
+        let after = env.step(&env.label.clone()).unwrap();
+        assert!(after.truncated && after.info.end == Some(EndReason::PolicyError));
+        assert!(
+            after.info.end_detail.unwrap().contains("reset"),
+            "a step after the end says to reset"
+        );
     }
 
     /// Runs `episodes` stretches of `skill` driven by `act` (given the env); returns the

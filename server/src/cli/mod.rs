@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod eval;
 pub mod loadtest;
+pub mod machine;
 pub mod output;
 pub mod scenario;
 pub mod serve;

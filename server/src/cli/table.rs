@@ -130,6 +130,12 @@ pub fn run(a: TableArgs) -> anyhow::Result<()> {
         .iter()
         .map(|agent| row(&a, agent, NoiseConfig::default(), a.episodes, threads))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    let _ = writeln!(
+        md,
+        "Measured on {} (worker threads: {threads}). The learned agents' episodes depend on \
+         the vector instructions, which choose ONNX inference's matrix kernels.\n",
+        super::machine::describe()
+    );
     md.push_str("### Without noise\n\n");
     table(&a, &rows, &mut md);
     let db =

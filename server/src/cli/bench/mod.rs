@@ -66,6 +66,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let onnx_kin = learning::onnx_us(KINEMATIC_MODEL, 2000)?;
     let onnx_vis = learning::onnx_us(VISUAL_MODEL, 500)?;
     let mut report = json!({
+        "machine": super::machine::describe(),
         "scenario": physics::SCENARIO,
         "threads": 1,
         "physics_steps_per_s": (kin * physics::substeps()).round(),

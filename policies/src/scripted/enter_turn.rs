@@ -186,7 +186,7 @@ impl Policy for EnterTurn {
         let next = if stuck {
             Some(Phase::ClampFront)
         } else {
-            let settle_steps = j.closing_steps(j.hold().0, ctx.env.config().control_dt);
+            let settle_steps = j.closing_steps(outer_hold, ctx.env.config().control_dt);
             next_phase(&st, self.target_j3, j.clamp().0, settle_steps, &s)
         };
         if st.advance(ctx, &s, next) && st.phase == Phase::Rotate {

@@ -234,4 +234,45 @@ mod tests {
         table(&a, &[r], &mut md);
         assert!(md.contains("(2 unseen seeds from 0)"), "{md}");
     }
+
+    #[test]
+    fn the_written_table_names_the_machine_then_each_noise_level() {
+        let dir = std::env::temp_dir().join(format!("pirate-table-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join("table.md");
+        let db = dir.join("none.sqlite");
+        let a = Cli::parse_from([
+            "table",
+            "--agents",
+            "naive-drive",
+            "--eval-scenario",
+            "straight-2m",
+            "--dynamic-scenario",
+            "straight-2m",
+            "--episodes",
+            "1",
+            "--noise",
+            "1",
+            "--noise-episodes",
+            "1",
+            "--threads",
+            "1",
+            "--db",
+            db.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .table;
+        run(a).expect("the table runs");
+        let md = std::fs::read_to_string(&out).unwrap();
+        let first = md.lines().next().unwrap_or_default();
+        assert!(
+            first.starts_with(&format!("Measured on {}", crate::cli::machine::describe())),
+            "{first}"
+        );
+        assert!(md.contains("### Without noise"), "{md}");
+        assert!(md.contains("### Sensor noise × 1"), "{md}");
+        assert!(md.contains("| naive-drive |"), "{md}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -5,9 +5,11 @@
 //! (AGENT: a registry name, e.g. a learned skill under the scripted master) prints,
 //! every EVERY control steps (default 10) and whenever the skill or phase changes: the step,
 //! the skill and its phase, the nose's and tail's arclength relative to the focused bend,
-//! the joint angles (degrees), which wheels press on the wall and the front roll error. Run
+//! the joint angles (degrees), which wheels press on the wall, the front roll error for the bend
+//! ahead of the front and the rear roll error for the rules' focused bend (degrees). Run
 //! it on development seeds (0–99) only.
 
+use pirate_policies::handoff;
 use pirate_policies::policy::Context;
 use pirate_policies::registry::Registry;
 use pirate_policies::scripted::sensing;
@@ -57,7 +59,10 @@ fn main() {
         let cmd = policy.act(&ctx).expect("the expert acts");
         let label = format!("{:?}/{}", cmd.skill, policy.activity().unwrap_or_default());
         if label != last || info.steps % every == 0 {
-            let s = sensing::sense(env.world().expect("reset"));
+            let w = env.world().expect("reset");
+            let s = sensing::sense(w);
+            let rear_roll = handoff::focus(&s)
+                .map(|b| sensing::rear_roll_error(w, &b).to_degrees().round() as i32);
             let deg = s.joints.map(|q| q.to_degrees().round() as i32);
             let pressed: String = s
                 .pressed
@@ -65,7 +70,7 @@ fn main() {
                 .map(|p| if *p { '#' } else { '.' })
                 .collect();
             println!(
-                "{:5} {:28} nose {:6.3} tail {:6.3} prog {:6.3} q {:?} w {} roll {:?}",
+                "{:5} {:28} nose {:6.3} tail {:6.3} prog {:6.3} q {:?} w {} roll {:?} rear {:?}",
                 info.steps,
                 label,
                 s.nose_s,
@@ -74,6 +79,7 @@ fn main() {
                 deg,
                 pressed,
                 s.front_roll_error.map(|e| e.to_degrees().round() as i32),
+                rear_roll,
             );
             last = label;
         }

@@ -69,12 +69,17 @@ fn bend_ahead_of(bends: &[Bend], s: Real) -> Option<&Bend> {
     bends.iter().find(|b| b.s_end > s)
 }
 
-/// The bends of `network` in travel order.
-pub fn bends(network: &PipeNetwork) -> Vec<Bend> {
+/// The bend segments of `network` in travel order.
+fn bend_segments(network: &PipeNetwork) -> impl Iterator<Item = &PlacedSegment> {
     network
         .segments()
         .iter()
         .filter(|seg| matches!(seg.shape, SegmentShape::Bend { .. }))
+}
+
+/// The bends of `network` in travel order.
+pub fn bends(network: &PipeNetwork) -> Vec<Bend> {
+    bend_segments(network)
         .enumerate()
         .map(|(index, seg)| Bend {
             index,
@@ -157,6 +162,7 @@ pub fn clamp_angles(world: &World) -> (Real, Real) {
 
 /// Signed angle (about M3's long axis) that turns the front half's apex direction (M3's z)
 /// onto the side of `bend` the turn needs it on: outward, or inward for a climbing bend.
+/// M3 is before the bend here, so the side is the entry's inward direction across M3's axis.
 pub fn roll_error(world: &World, bend: &Bend) -> Real {
     let m3 = world.pose(world.robot.handles.modules[2]);
     let t = m3.rotation * Vector::X;
@@ -166,8 +172,30 @@ pub fn roll_error(world: &World, bend: &Bend) -> Real {
     } else {
         -bend.inward
     };
-    let target = (apex - t * apex.dot(t)).normalize_or(z);
-    z.cross(target).dot(t).atan2(z.dot(target))
+    signed_angle(t, z, (apex - t * apex.dot(t)).normalize_or(z))
+}
+
+/// Signed angle (about M4's long axis) that turns the rear half's apex direction (M4's z)
+/// into the plane of `bend` and onto the side the front half's is turned to for it: Exit
+/// Turn's rear V then bends in the plane of the bend it leaves. M4 lies across the bend, up
+/// to its end, where the entry's inward direction runs along M4's axis; so the side is the
+/// one across M4's axis in the bend's plane.
+pub fn rear_roll_error(world: &World, bend: &Bend) -> Real {
+    let m4 = world.pose(world.robot.handles.modules[3]);
+    let t = m4.rotation * Vector::X;
+    let z = m4.rotation * Vector::Z;
+    let Some(seg) = bend_segments(&world.network).nth(bend.index) else {
+        return 0.0;
+    };
+    // A bend's local y is its plane's normal; y × t points to the outside across t.
+    let outward = (seg.pose.rotation * Vector::Y).cross(t);
+    let apex = if bend.climbing { -outward } else { outward };
+    signed_angle(t, z, apex.normalize_or(z))
+}
+
+/// The angle about unit `axis` from `from` to `to` (both across the axis), in (−π, π].
+fn signed_angle(axis: Vector, from: Vector, to: Vector) -> Real {
+    from.cross(to).dot(axis).atan2(from.dot(to))
 }
 
 /// A joint turning slower than this (rad/s) has stopped: stalled on the wall or at its target.
@@ -251,5 +279,61 @@ impl Sensed {
             .iter()
             .find(|b| b.s_end + margin > self.tail_s)
             .copied()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pirate_sim::env::{Env, EnvConfig};
+    use pirate_sim::scenario::Scenario;
+
+    /// A 2D left bend in 100 mm pipe with the robot laid along the centreline, rolled by
+    /// `roll_deg`, its front module `offset_m` past the bend's start (m).
+    fn laid(offset_m: Real, roll_deg: Real) -> Env {
+        let text = format!(
+            "name = \"laid\"\ndescription = \"a bend\"\ndiameter_mm = 100\n\
+             [[segments]]\ntype = \"straight\"\nlength = 1.0\n\
+             [[segments]]\ntype = \"bend\"\nradius_d = 2\ndirection = \"left\"\n\
+             [[segments]]\ntype = \"straight\"\nlength = 1.0\n\
+             [start]\nbend = 0\noffset_m = {offset_m}\nroll_deg = {roll_deg}\n"
+        );
+        let scenario = Scenario::from_toml_str("laid", &text).unwrap();
+        let mut env = Env::new(scenario, EnvConfig::default()).unwrap();
+        env.reset(0);
+        env
+    }
+
+    #[test]
+    fn the_rear_roll_error_finds_the_bends_plane_wherever_m4_lies_along_it() {
+        let deg = Real::to_degrees;
+        let turned = |a: Real, b: Real| (a - b + 540.0).rem_euclid(360.0) - 180.0;
+        for roll_deg in [0.0, 90.0, -60.0] {
+            let before = laid(0.0, roll_deg);
+            let w = before.world().unwrap();
+            let bend = bends(&w.network)[0];
+            let (front, rear) = (deg(roll_error(w, &bend)), deg(rear_roll_error(w, &bend)));
+            assert!(
+                turned(front, rear).abs() < 2.0,
+                "straight before the bend the halves agree: {front} {rear} (roll {roll_deg})"
+            );
+            // Laid along the bend with M4 at its end, the robot bends in the bend's plane.
+            let end = laid(bend.s_end - bend.s_start + 0.27, roll_deg);
+            let at_end = rear_roll_error(end.world().unwrap(), &bend);
+            assert!(
+                at_end.sin().abs() < 0.1,
+                "M4 at the bend's end is in its plane, not {} degrees off (roll {roll_deg})",
+                deg(at_end)
+            );
+            // All of the robot in the straight after the bend, at the roll it was placed at:
+            // a planar bend carries the roll over, and M4's axis now runs along the entry's
+            // inward direction (across which the front's measure has nothing to project).
+            let after = laid(bend.s_end - bend.s_start + 0.6, roll_deg);
+            let past = deg(rear_roll_error(after.world().unwrap(), &bend));
+            assert!(
+                turned(past, rear).abs() < 3.0,
+                "placed at roll {roll_deg}: {rear} before the bend, {past} after it"
+            );
+        }
     }
 }

@@ -175,6 +175,10 @@ pub trait Run {
     fn finished(&self) -> bool;
     /// Steps so far.
     fn steps(&self) -> u64;
+    /// Steps of the earlier run a curriculum stage started from (`start_from`), else 0.
+    fn earlier_steps(&self) -> u64 {
+        0
+    }
     /// Updates so far.
     fn updates(&self) -> u64;
     /// Saves a checkpoint into `dir`.
@@ -202,6 +206,9 @@ impl Run for Trainer {
     }
     fn steps(&self) -> u64 {
         self.progress.steps
+    }
+    fn earlier_steps(&self) -> u64 {
+        self.progress.earlier_steps
     }
     fn updates(&self) -> u64 {
         self.progress.updates
@@ -380,9 +387,12 @@ fn warm_started(
 /// What a finished run produced.
 #[derive(Debug)]
 pub struct RunOutcome {
-    /// Environment steps trained.
+    /// Environment steps trained in this run.
     pub steps: u64,
-    /// Wall time over all sessions of the run (s).
+    /// Steps of the earlier run a curriculum stage started from, else 0.
+    pub earlier_steps: u64,
+    /// Wall time over all sessions of the run, and of the earlier run a stage started from
+    /// (s).
     pub wall_s: f64,
     /// The exported card, when `models_dir` was given.
     pub card: Option<PathBuf>,
@@ -429,6 +439,7 @@ pub fn train(
     };
     Ok(RunOutcome {
         steps: t.steps(),
+        earlier_steps: t.earlier_steps(),
         wall_s: wall(),
         card,
     })

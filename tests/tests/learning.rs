@@ -147,6 +147,11 @@ fn a_curriculum_stage_starts_from_an_earlier_runs_policy_and_counts_its_steps() 
         "{before} {after}"
     );
     assert!(later.wall_s >= earlier.wall_s);
+    assert_eq!(
+        (later.steps, later.earlier_steps, earlier.earlier_steps),
+        (100, 100, 0),
+        "the stage's own steps, the earlier run's, and none before a first run"
+    );
     let card: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(later.card.unwrap()).unwrap()).unwrap();
     assert_eq!(card["training"]["steps"], 200, "{card}");

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 use indicatif::{ProgressBar, ProgressStyle};
 use pirate_learn::curve::{self, CURVE_FILE};
 use pirate_learn::plot::{self, Group};
-use pirate_learn::run;
+use pirate_learn::run::{self, RunOutcome};
 use pirate_learn::{TrainConfig, UpdateStats};
 
 /// Arguments of `pirate train`.
@@ -189,13 +189,7 @@ fn one_run(args: RunArgs) -> anyhow::Result<()> {
     );
     pb.finish();
     let outcome = outcome?;
-    println!(
-        "{}: {} steps in {:.0} s of training; run directory {}",
-        config.name,
-        outcome.steps,
-        outcome.wall_s,
-        run_dir.display()
-    );
+    println!("{}", closing_line(&config.name, &outcome, &run_dir));
     match outcome.card {
         Some(card) => println!("exported {}", card.display()),
         None if outcome.steps < config.total_steps => {
@@ -204,6 +198,20 @@ fn one_run(args: RunArgs) -> anyhow::Result<()> {
         None => {}
     }
     Ok(())
+}
+
+/// What a finished (or stopped) run prints last: its steps and wall time, and for a
+/// curriculum stage the earlier run's steps, whose wall time the total includes.
+fn closing_line(name: &str, outcome: &RunOutcome, run_dir: &Path) -> String {
+    let (steps, wall) = (outcome.steps, outcome.wall_s);
+    let trained = match outcome.earlier_steps {
+        0 => format!("{steps} steps in {wall:.0} s of training"),
+        earlier => format!(
+            "{steps} steps after the {earlier} of the run it started from ({} in all), in {wall:.0} s of training over both",
+            steps + earlier
+        ),
+    };
+    format!("{name}: {trained}; run directory {}", run_dir.display())
 }
 
 fn plot_run(args: PlotArgs) -> anyhow::Result<()> {
@@ -302,6 +310,26 @@ fn grid(args: GridArgs) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_curriculum_stage_closes_with_its_own_and_the_earlier_runs_steps() {
+        let dir = Path::new("runs/x");
+        let mut outcome = RunOutcome {
+            steps: 1000,
+            earlier_steps: 0,
+            wall_s: 61.4,
+            card: None,
+        };
+        assert_eq!(
+            closing_line("a", &outcome, dir),
+            "a: 1000 steps in 61 s of training; run directory runs/x"
+        );
+        outcome.earlier_steps = 3000;
+        assert_eq!(
+            closing_line("a", &outcome, dir),
+            "a: 1000 steps after the 3000 of the run it started from (4000 in all), in 61 s of training over both; run directory runs/x"
+        );
+    }
 
     #[test]
     fn the_grid_is_table_iii() {

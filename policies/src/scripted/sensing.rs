@@ -164,14 +164,8 @@ pub fn clamp_angles(world: &World) -> (Real, Real) {
 /// onto the side of `bend` the turn needs it on: outward, or inward for a climbing bend.
 /// M3 is before the bend here, so the side is the entry's inward direction across M3's axis.
 pub fn roll_error(world: &World, bend: &Bend) -> Real {
-    let m3 = world.pose(world.robot.handles.modules[2]);
-    let t = m3.rotation * Vector::X;
-    let z = m3.rotation * Vector::Z;
-    let apex = if bend.climbing {
-        bend.inward
-    } else {
-        -bend.inward
-    };
+    let (t, z) = long_axis_and_apex(world, 2);
+    let apex = apex_side(bend, -bend.inward);
     signed_angle(t, z, (apex - t * apex.dot(t)).normalize_or(z))
 }
 
@@ -181,16 +175,29 @@ pub fn roll_error(world: &World, bend: &Bend) -> Real {
 /// to its end, where the entry's inward direction runs along M4's axis; so the side is the
 /// one across M4's axis in the bend's plane.
 pub fn rear_roll_error(world: &World, bend: &Bend) -> Real {
-    let m4 = world.pose(world.robot.handles.modules[3]);
-    let t = m4.rotation * Vector::X;
-    let z = m4.rotation * Vector::Z;
+    let (t, z) = long_axis_and_apex(world, 3);
     let Some(seg) = bend_segments(&world.network).nth(bend.index) else {
         return 0.0;
     };
     // A bend's local y is its plane's normal; y × t points to the outside across t.
     let outward = (seg.pose.rotation * Vector::Y).cross(t);
-    let apex = if bend.climbing { -outward } else { outward };
-    signed_angle(t, z, apex.normalize_or(z))
+    signed_angle(t, z, apex_side(bend, outward).normalize_or(z))
+}
+
+/// Module `module`'s long axis (its x, forward) and apex direction (its z), in the world.
+fn long_axis_and_apex(world: &World, module: usize) -> (Vector, Vector) {
+    let rotation = world.pose(world.robot.handles.modules[module]).rotation;
+    (rotation * Vector::X, rotation * Vector::Z)
+}
+
+/// Where the turn wants a half's apex for `bend`, given the bend's `outward` direction: on
+/// the outside, or on the inside for a climbing bend (taken apex inward by Clamp Drive).
+fn apex_side(bend: &Bend, outward: Vector) -> Vector {
+    if bend.climbing {
+        -outward
+    } else {
+        outward
+    }
 }
 
 /// The angle about unit `axis` from `from` to `to` (both across the axis), in (−π, π].

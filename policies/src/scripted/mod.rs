@@ -210,6 +210,11 @@ impl<'a> Joints<'a> {
         position_action(&self.p.bending, q)
     }
 
+    /// The end of a bending joint's range (rad; the range is symmetric).
+    fn bending_max(&self) -> Real {
+        self.p.bending.max_pos
+    }
+
     /// Action for J3 at `q` rad.
     fn rotation(&self, q: Real) -> Real {
         position_action(&self.p.rotation, q)

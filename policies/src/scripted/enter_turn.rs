@@ -7,7 +7,8 @@
 //! 3. *clamp front* — J1 closes, J2 at the clamp angle;
 //! 4. *open rear* — J4 and J5 go straight;
 //! 5. *align rear* — J3 back to zero turns the rear half into the bend's plane too (the
-//!    middle modules cannot enter a bend whose plane the rear V cannot bend in);
+//!    middle modules cannot enter a bend whose plane the rear V cannot bend in); if it turns
+//!    the front half off the bend's plane instead, the front is opened and turned again;
 //! 6. *drive* — w1..w3 forward, the clamped front V pulls the robot into the bend; where
 //!    the pull stalls with J1 at the end of its range, J2 and J4 give way.
 //!
@@ -52,6 +53,8 @@ pub struct EnterTurn {
     rear_hold: (Real, Real),
     /// Whether J2 and J4 give way in this pull (see [`starts_giving_way`]).
     giving_way: bool,
+    /// The front half's roll error when *align rear* began (see [`front_turned`]).
+    align_roll: Option<Real>,
 }
 
 type State = TurnState<Phase>;
@@ -116,6 +119,25 @@ fn give_way_j2(q: &[Real; 6], j1_max: Real) -> Real {
         q[1] - GIVE_WAY_STEP
     } else {
         q[1]
+    }
+}
+
+/// How far (rad, ~57°) the front half's roll error may move while J3 brings the rear half
+/// into line before the turn counts it as turned instead of the rear (see [`front_turned`]).
+const ROLLED_AWAY: Real = 1.0;
+
+/// Whether bringing J3 back to zero has turned the front half instead of the rear: its roll
+/// error has moved by more than [`ROLLED_AWAY`] from `start`, its value when *align rear*
+/// began. The front V, gripping less than the open rear half rubs, then rolled off the bend's
+/// plane, and the pull dragged it into the bend with its apex inward, where no re-clamp
+/// turns it back (development seed 27 of `dynamic-mixed`: 125° off, in 80 mm pipe). The
+/// change, not the value, is what tells: past a bend the front's measure is taken for the
+/// next bend across a module that may still lie in the last one, and reads far off while the
+/// front is where it should be.
+fn front_turned(start: Option<Real>, s: &Sensed) -> bool {
+    match (start, s.front_roll_error) {
+        (Some(start), Some(now)) => wrap_angle(now - start).abs() > ROLLED_AWAY,
+        _ => false,
     }
 }
 
@@ -190,8 +212,7 @@ fn next_phase(
 
 impl Policy for EnterTurn {
     fn reset(&mut self, _seed: u64) {
-        self.state = None;
-        self.giving_way = false;
+        *self = Self::default();
     }
 
     fn activity(&self) -> Option<String> {
@@ -216,15 +237,25 @@ impl Policy for EnterTurn {
             self.rear_hold = rear_hold(&s, j.clamp().0, (inner_hold, outer_hold));
         }
         let stuck = st.stuck(&s, st.phase == Phase::Drive);
-        // A stuck pull re-clamps the front V (pulled out of shape by its wheels) and pulls again.
+        // A stuck pull re-clamps the front V (pulled out of shape by its wheels) and pulls again;
+        // a front half J3 turned out of line is turned back first.
         let next = if stuck {
             Some(Phase::ClampFront)
+        } else if st.phase == Phase::AlignRear && front_turned(self.align_roll, &s) {
+            Some(Phase::OpenFront)
         } else {
             let settle_steps = j.closing_steps(outer_hold, ctx.env.config().control_dt);
             next_phase(&st, self.target_j3, j.clamp().0, settle_steps, &s)
         };
-        if st.advance(ctx, &s, next) && st.phase == Phase::Rotate {
-            self.target_j3 = rotation_target(s.joints[2], s.front_roll_error.unwrap_or(0.0));
+        if st.advance(ctx, &s, next) {
+            match st.phase {
+                Phase::Rotate => {
+                    self.target_j3 =
+                        rotation_target(s.joints[2], s.front_roll_error.unwrap_or(0.0));
+                }
+                Phase::AlignRear => self.align_roll = s.front_roll_error,
+                _ => {}
+            }
         }
         let q = &s.joints;
         let mut a = [0.0; 12];
@@ -384,6 +415,25 @@ mod tests {
             0.9,
             "held where it is once J1 comes off its end"
         );
+    }
+
+    #[test]
+    fn the_front_counts_as_turned_by_how_far_its_roll_moved_not_where_it_reads() {
+        let deg = Real::to_radians;
+        let at = |roll: Real| Sensed::straight_rolled_at(1.0, deg(roll), Vec::new());
+        assert!(front_turned(Some(deg(-7.0)), &at(107.0)), "seed 27's slip");
+        assert!(
+            !front_turned(Some(deg(-112.0)), &at(-116.0)),
+            "far off from the start, as read past a bend, but not moving"
+        );
+        assert!(
+            !front_turned(Some(deg(175.0)), &at(-175.0)),
+            "10 degrees across the wrap"
+        );
+        assert!(!front_turned(None, &at(107.0)), "no reading at the start");
+        let mut unread = at(0.0);
+        unread.front_roll_error = None;
+        assert!(!front_turned(Some(0.0), &unread));
     }
 
     #[test]

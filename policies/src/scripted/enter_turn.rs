@@ -9,8 +9,8 @@
 //! 5. *align rear* — J3 back to zero turns the rear half into the bend's plane too (the
 //!    middle modules cannot enter a bend whose plane the rear V cannot bend in); if it turns
 //!    the front half off the bend's plane instead, the front is opened and turned again;
-//! 6. *drive* — w1..w3 forward, the clamped front V pulls the robot into the bend; where
-//!    the pull stalls with J1 at the end of its range, J2 and J4 give way.
+//! 6. *drive* — w1..w3 forward, the clamped front V pulls the robot into the bend; once
+//!    the pull stalls, J2 and J4 give way.
 //!
 //! A front V that does not grip within a time limit is opened and clamped again; a pull that
 //! stops making progress re-clamps the front V and pulls again. An aligned robot skips
@@ -51,7 +51,7 @@ pub struct EnterTurn {
     /// J4 and J5 while the rear V holds the robot alone, before the front V has clamped
     /// (set when the skill starts, see [`rear_hold`]).
     rear_hold: (Real, Real),
-    /// Whether J2 and J4 give way in this pull (see [`starts_giving_way`]).
+    /// Whether J2 and J4 give way in this pull (see [`GIVE_WAY_AFTER`]).
     giving_way: bool,
     /// The front half's roll error when *align rear* began (see [`front_turned`]).
     align_roll: Option<Real>,
@@ -94,22 +94,18 @@ fn follows(b: &Bend, s: &Sensed) -> bool {
 
 /// How close to the end of its range J1 counts as folded (rad, ~4°).
 const FOLD_MARGIN: Real = 0.07;
-/// Steps a pull may stall with J1 folded before J2 and J4 give way (1 s).
+/// Steps a pull may stall before J2 and J4 give way for the rest of it (1 s). Held at their
+/// set-points they stand against the pull: in a sharp bend, and in wide pipe where the
+/// clamped front V is already folded near J1's limit (J1 at 92° in 120 mm pipe), the front
+/// module turns with the bend until J1 reaches the end of its range, and from there only M2
+/// turning after it (J2 opening) lets the nose on; in a 1D bend in 90 mm pipe the robot
+/// rocked on the spot, J2 pulled off its set-point and pushed back. The robot stalled with
+/// the nose in or just past the bend, re-clamping in a loop until the step limit
+/// (development seeds of `dynamic-mixed` and `dynamic-tight`, mostly at bends whose plane is
+/// at 45° to the vertical).
 const GIVE_WAY_AFTER: u32 = 20;
 /// How far ahead of where it is J2's set-point opens per step while J1 stays folded (rad).
 const GIVE_WAY_STEP: Real = 0.15;
-
-/// Whether a pull with J1 at `j1` (its range ending at `j1_max`) that has not gained for
-/// `stalled` steps makes J2 and J4 give way for the rest of the pull. In a sharp bend, and in
-/// wide pipe where the clamped front V is already folded near J1's limit (J1 at 92° in
-/// 120 mm pipe), the front module turns with the bend until J1 reaches the end of its range;
-/// from there only M2 turning after it (J2 opening) lets the nose on. Held at its clamp angle
-/// J2 stood against the pull, and the robot stalled with the nose in or just past the bend,
-/// re-clamping in a loop until the step limit (development seeds of `dynamic-mixed` and
-/// `dynamic-tight`, mostly at bends whose plane is at 45° to the vertical).
-fn starts_giving_way(j1: Real, j1_max: Real, stalled: u32) -> bool {
-    j1 > j1_max - FOLD_MARGIN && stalled >= GIVE_WAY_AFTER
-}
 
 /// J2's set-point while it gives way, from the joint angles `q`: opening by
 /// [`GIVE_WAY_STEP`] ahead of where it is while J1 stays folded (J1's range ending at
@@ -286,10 +282,9 @@ impl Policy for EnterTurn {
                 a[7] = j.bend(q[1]);
                 a[9] = j.bend(q[3]);
             }
-            let j1_max = j.bending_max();
-            self.giving_way |= starts_giving_way(q[0], j1_max, st.since_best);
+            self.giving_way |= st.since_best >= GIVE_WAY_AFTER;
             if self.giving_way {
-                a[7] = j.bend(give_way_j2(q, j1_max));
+                a[7] = j.bend(give_way_j2(q, j.bending_max()));
                 a[9] = j.bend(q[3]);
             }
         } else {
@@ -395,21 +390,11 @@ mod tests {
     }
 
     #[test]
-    fn j2_gives_way_once_a_pull_stalls_with_j1_at_the_end_of_its_range() {
+    fn a_giving_j2_opens_while_j1_is_at_the_end_of_its_range_and_holds_after() {
         let max = 110f32.to_radians();
-        let folded = 108f32.to_radians();
-        assert!(starts_giving_way(folded, max, GIVE_WAY_AFTER));
-        assert!(
-            !starts_giving_way(folded, max, GIVE_WAY_AFTER - 1),
-            "a folded J1 in a pull that still gains"
-        );
-        assert!(
-            !starts_giving_way(100f32.to_radians(), max, 200),
-            "a stalled pull with J1 short of its end"
-        );
-        let mut q = [folded, 0.9, 0.0, -0.1, 0.0, 0.0];
+        let mut q = [108f32.to_radians(), 0.9, 0.0, -0.1, 0.0, 0.0];
         assert!((give_way_j2(&q, max) - (0.9 - GIVE_WAY_STEP)).abs() < 1e-6);
-        q[0] = 1.2;
+        q[0] = 100f32.to_radians();
         assert_eq!(
             give_way_j2(&q, max),
             0.9,

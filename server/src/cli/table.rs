@@ -119,6 +119,12 @@ fn table(a: &TableArgs, rows: &[Row], md: &mut String) {
     }
 }
 
+/// The table's first sentence: the machine (`describe`) and the worker threads it ran on.
+fn measured_on(describe: &str, threads: usize) -> String {
+    let plural = if threads == 1 { "" } else { "s" };
+    format!("Measured on {describe}, with {threads} worker thread{plural}.")
+}
+
 /// Runs `pirate table`.
 pub fn run(a: TableArgs) -> anyhow::Result<()> {
     let threads = a
@@ -132,9 +138,9 @@ pub fn run(a: TableArgs) -> anyhow::Result<()> {
         .collect::<anyhow::Result<Vec<_>>>()?;
     let _ = writeln!(
         md,
-        "Measured on {} (worker threads: {threads}). The learned agents' episodes depend on \
-         the vector instructions, which choose ONNX inference's matrix kernels.\n",
-        super::machine::describe()
+        "{} The learned agents' episodes depend on the vector instructions, which choose ONNX \
+         inference's matrix kernels.\n",
+        measured_on(&super::machine::describe(), threads)
     );
     md.push_str("### Without noise\n\n");
     table(&a, &rows, &mut md);
@@ -267,7 +273,10 @@ mod tests {
         let md = std::fs::read_to_string(&out).unwrap();
         let first = md.lines().next().unwrap_or_default();
         assert!(
-            first.starts_with(&format!("Measured on {}", crate::cli::machine::describe())),
+            first.starts_with(&format!(
+                "Measured on {}, with 1 worker thread. ",
+                crate::cli::machine::describe()
+            )),
             "{first}"
         );
         assert!(md.contains("### Without noise"), "{md}");

@@ -278,13 +278,15 @@ impl Policy for EnterTurn {
         a[11] = j.camera(0.0);
         if st.phase == Phase::Drive {
             a[..3].fill(1.0);
-            if s.bends.get(st.bend).is_some_and(|b| follows(b, &s)) {
-                a[7] = j.bend(q[1]);
-                a[9] = j.bend(q[3]);
-            }
+            // J2 and J4 go where the pipe bends them: at once out of a tight bend, and for the
+            // rest of a pull that has stalled, J2 then also opening while J1 is folded.
             self.giving_way |= st.since_best >= GIVE_WAY_AFTER;
-            if self.giving_way {
-                a[7] = j.bend(give_way_j2(q, j.bending_max()));
+            if self.giving_way || s.bends.get(st.bend).is_some_and(|b| follows(b, &s)) {
+                a[7] = j.bend(if self.giving_way {
+                    give_way_j2(q, j.bending_max())
+                } else {
+                    q[1]
+                });
                 a[9] = j.bend(q[3]);
             }
         } else {

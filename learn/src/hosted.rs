@@ -688,4 +688,54 @@ mod tests {
             end.info
         );
     }
+
+    /// The largest roll error (rad) at which the host hands the robot over to line it up
+    /// for a climbing bend, over parts 0..12 of tasks `seeds` of `skill-stretches-climbing`,
+    /// with the host's Enter Turn skipping the turns before climbs in `share` of its tasks.
+    fn climb_alignment_roll(share: f32, seeds: std::ops::Range<u64>) -> f32 {
+        let skills = [
+            pirate_policies::scripted::skill(Skill::ClampDrive),
+            Box::new(pirate_policies::scripted::EnterTurn::skipping_climb_turns(
+                share,
+            )) as _,
+            pirate_policies::scripted::skill(Skill::ExitTurn),
+        ];
+        let host = Box::new(pirate_policies::Hierarchical::new(
+            Box::new(pirate_policies::scripted::ScriptedMaster::default()),
+            skills,
+        ));
+        let c = StretchConfig {
+            episodes_per_task: 12,
+            ..StretchConfig::default()
+        };
+        let mut env = HostedSkillEnv::new(
+            &["skill-stretches-climbing".to_string()],
+            &EnvConfig::default(),
+            host,
+            Skill::EnterTurn,
+        )
+        .unwrap()
+        .with_stretches(c, 0.99);
+        let mut worst: f32 = 0.0;
+        for seed in seeds {
+            for part in 0..12 {
+                env.reset_part(seed, part);
+                let s = env.sensed().unwrap();
+                if pirate_policies::handoff::focus(&s).is_some_and(|b| b.climbing) {
+                    worst = worst.max(s.front_roll_error.map_or(0.0, f32::abs));
+                }
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn a_host_that_skips_the_turn_before_a_climb_hands_over_alignments_far_off() {
+        let plain = climb_alignment_roll(0.0, 1000..1004);
+        let skipping = climb_alignment_roll(1.0, 1000..1004);
+        assert!(
+            skipping > plain + 0.5,
+            "plain {plain} rad, skipping {skipping} rad"
+        );
+    }
 }

@@ -26,7 +26,7 @@ use super::simul::{self, SimulTrainer};
 use pirate_policies::executor::SkillSet;
 use pirate_policies::onnx::card::{DepthSize, ModelCard, Role, Training, SCRIPTED};
 use pirate_policies::registry;
-use pirate_policies::scripted::ScriptedMaster;
+use pirate_policies::scripted::{EnterTurn, ScriptedMaster};
 use pirate_policies::skill::Skill;
 use std::collections::BTreeMap;
 
@@ -125,7 +125,8 @@ pub fn hosted_skill_env(
         return Ok(None);
     };
     let skill = config.trained_skill()?;
-    let host = host_agent(host, config.env.within_skills_from.as_deref(), skill)?;
+    let skips = config.env.stretch.map_or(0.0, |c| c.host_skips_climb_turns);
+    let host = host_agent(host, config.env.within_skills_from.as_deref(), skill, skips)?;
     let hosted = HostedSkillEnv::new(scenarios, env, host, skill)?;
     Ok(Some(match &config.env.stretch {
         Some(stretch) => hosted.with_stretches(*stretch, config.ppo.gamma),
@@ -135,22 +136,28 @@ pub fn hosted_skill_env(
 
 /// The agent hosting a trained `skill`: the hierarchical agent `name`, or, with
 /// `skills_from`, its master over those skill cards, with its own `skill` (the labeller) in
-/// the trained skill's slot.
+/// the trained skill's slot; with `skips_climb_turns` above 0, its Enter Turn takes level
+/// bends into climbs without turning first in that share of tasks.
 fn host_agent(
     name: &str,
     skills_from: Option<&str>,
     skill: Skill,
+    skips_climb_turns: f32,
 ) -> Fallible<Box<dyn pirate_policies::Policy>> {
-    let Some(from) = skills_from else {
+    if skills_from.is_none() && skips_climb_turns == 0.0 {
         return Ok(registry::Registry::bundled().agent(name)?);
-    };
+    }
     if name != SCRIPTED {
         return Err(LearnError::config(format!(
-            "a host with other skills must be `{SCRIPTED}`, not `{name}`"
+            "a host with other skills, or whose Enter Turn skips the turns before climbs, must be `{SCRIPTED}`, not `{name}`"
         )));
     }
-    let mut skills = frozen_skills(from)?;
+    let mut skills = frozen_skills(skills_from.unwrap_or(SCRIPTED))?;
     skills[skill.index()] = scripted_skill(skill)?;
+    if skips_climb_turns > 0.0 {
+        skills[Skill::EnterTurn.index()] =
+            Box::new(EnterTurn::skipping_climb_turns(skips_climb_turns));
+    }
     Ok(Box::new(pirate_policies::Hierarchical::new(
         Box::new(ScriptedMaster::default()),
         skills,
@@ -507,4 +514,19 @@ pub fn write_model(learner: &Learner, card: &ModelCard, dir: &Path) -> Fallible<
     let card_path = dir.join(format!("{}.json", card.name));
     write_pretty_json(&card_path, &card)?;
     Ok(card_path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_a_scripted_host_can_skip_the_turns_before_climbs() {
+        assert!(host_agent(SCRIPTED, None, Skill::EnterTurn, 0.5).is_ok());
+        let err = host_agent("naive-drive", None, Skill::EnterTurn, 0.5)
+            .err()
+            .expect("refused");
+        assert!(err.to_string().contains("must be `scripted`"), "{err}");
+        assert!(host_agent("naive-drive", None, Skill::EnterTurn, 0.0).is_ok());
+    }
 }

@@ -64,6 +64,13 @@ pub struct StretchConfig {
     /// round to it (J3 back to 0, Enter Turn's goal) gets a gradient, while turning the front
     /// by J3 in the first place costs nothing.
     pub in_line_weight: f32,
+    /// Share of tasks in which the scripted host's Enter Turn takes a level bend turning up
+    /// into a climb apex inside, without turning first (`EnterTurn::skipping_climb_turns`;
+    /// a scripted host only). Its own Enter Turn turns first, so without this the stretches
+    /// lining the robot up for the climb out of the vertical section start nearly lined up;
+    /// a learned Enter Turn, which takes such bends as they come, meets them a quarter or half
+    /// a turn off.
+    pub host_skips_climb_turns: f32,
 }
 
 impl Default for StretchConfig {
@@ -83,6 +90,7 @@ impl Default for StretchConfig {
             roll_weight: 0.0,
             clamp_weight: 0.0,
             in_line_weight: 0.0,
+            host_skips_climb_turns: 0.0,
         }
     }
 }
@@ -98,6 +106,10 @@ impl StretchConfig {
             (
                 (0.0..1.0).contains(&self.guided),
                 "`env.stretch.guided` must be in [0, 1)",
+            ),
+            (
+                (0.0..=1.0).contains(&self.host_skips_climb_turns),
+                "`env.stretch.host_skips_climb_turns` must be in [0, 1]",
             ),
             (self.bonus.is_finite(), "`env.stretch.bonus` must be finite"),
             (
@@ -562,6 +574,13 @@ mod tests {
         assert!(StretchConfig { skip: 1.0, ..c }.check().is_err());
         assert!(StretchConfig { guided: 1.0, ..c }.check().is_err());
         assert!(StretchConfig { guided: 0.3, ..c }.check().is_ok());
+        let skips = |share| StretchConfig {
+            host_skips_climb_turns: share,
+            ..c
+        };
+        assert!(skips(1.0).check().is_ok());
+        assert!(skips(1.5).check().is_err());
+        assert!(skips(f32::NAN).check().is_err());
     }
 
     #[test]

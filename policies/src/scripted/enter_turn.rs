@@ -45,6 +45,12 @@ enum Phase {
 /// The scripted Enter Turn skill.
 #[derive(Clone, Debug, Default)]
 pub struct EnterTurn {
+    /// The share of episodes (drawn from the reset seed) in which it takes a level bend that
+    /// turns up into a climb without turning the front first (see
+    /// [`EnterTurn::skipping_climb_turns`]); 0 for the expert.
+    skip_share: f32,
+    /// Whether this episode takes such bends without turning.
+    skips_climb_turns: bool,
     state: Option<State>,
     /// J3 that puts the front V's apex to the bend's outside (set when rotating begins).
     target_j3: Real,
@@ -206,9 +212,39 @@ fn next_phase(
     }
 }
 
+impl EnterTurn {
+    /// An Enter Turn that, in a share `share` of its episodes (drawn from the reset seed),
+    /// takes a level bend turning up into a climb as the robot comes, apex inside, instead of
+    /// first turning the apex to the outside. The robot then meets the climb out of the
+    /// vertical section a quarter or half a turn off, as it does after a learned Enter Turn
+    /// that has taken such a bend so; as the host of a learned Enter Turn's training, it
+    /// shows it the alignment from there (and, guided, its own).
+    pub fn skipping_climb_turns(share: f32) -> Self {
+        Self {
+            skip_share: share,
+            ..Self::default()
+        }
+    }
+}
+
+/// Salt of the draw of whether an episode skips the turns before climbs.
+const SKIP_SALT: u64 = 0x5c1b_7a11_0c11_3b00;
+
+/// Whether the bend the rules work on is level and turns up into a climb.
+fn turns_up_into_climb(s: &Sensed) -> bool {
+    handoff::focus(s)
+        .is_some_and(|b| !b.climbing && s.bends.get(b.index + 1).is_some_and(|n| n.climbing))
+}
+
 impl Policy for EnterTurn {
-    fn reset(&mut self, _seed: u64) {
-        *self = Self::default();
+    fn reset(&mut self, seed: u64) {
+        let share = self.skip_share;
+        let draw = (seed ^ SKIP_SALT).wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 40;
+        *self = Self {
+            skip_share: share,
+            skips_climb_turns: (draw as f32) < share * (1u64 << 24) as f32,
+            ..Self::default()
+        };
     }
 
     fn activity(&self) -> Option<String> {
@@ -219,7 +255,8 @@ impl Policy for EnterTurn {
         let w = world(ctx)?;
         let j = Joints::new(w);
         let s = sense(w);
-        let misaligned = s.front_roll_error.is_some_and(|e| e.abs() > ALIGN_ABOVE);
+        let misaligned = s.front_roll_error.is_some_and(|e| e.abs() > ALIGN_ABOVE)
+            && !(self.skips_climb_turns && turns_up_into_climb(&s));
         let (mut st, fresh) = State::resume(self.state, ctx, &s, || {
             if misaligned {
                 Phase::OpenFront
@@ -306,6 +343,33 @@ mod tests {
     use super::*;
     use rapier3d::math::Vector;
     use std::f32::consts::FRAC_PI_2;
+
+    #[test]
+    fn the_share_of_episodes_that_skip_the_turns_before_climbs_follows_the_seed() {
+        let skips = |share: f32| {
+            (0..1000u64)
+                .filter(|&seed| {
+                    let mut et = EnterTurn::skipping_climb_turns(share);
+                    et.reset(seed);
+                    et.skips_climb_turns
+                })
+                .count()
+        };
+        assert_eq!(skips(0.0), 0);
+        assert_eq!(skips(1.0), 1000);
+        let half = skips(0.5);
+        assert!((430..570).contains(&half), "{half} of 1000");
+        // The expert never skips; a reset keeps the share and draws again from the seed.
+        let mut expert = EnterTurn::default();
+        expert.reset(7);
+        assert!(!expert.skips_climb_turns);
+        let mut et = EnterTurn::skipping_climb_turns(0.5);
+        et.reset(3);
+        let first = et.skips_climb_turns;
+        et.reset(3);
+        assert_eq!(et.skips_climb_turns, first);
+        assert_eq!(et.skip_share, 0.5);
+    }
 
     #[test]
     fn before_a_climbing_bend_the_rear_opens_only_after_the_front_vs_closing_time() {

@@ -26,13 +26,17 @@ config_of() {
     grep -o 'policies/configs/[^ "]*\.toml' "policies/models/$1.json" | head -n 1 | xargs basename -s .toml
 }
 
+# The training seed of bundled model $1 (its card's).
+seed_of() {
+    grep -o '"seed": [0-9]*' "policies/models/$1.json" | head -n 1 | grep -o '[0-9]*$'
+}
 # Each run once (an HRL SIMUL run's master and three skill cards name the same run).
 declare -A copied=()
 for card in policies/models/*.json; do
     name=$(basename "$card" .json)
     run=$(run_of "$name")
     if [ -f "$run/curve.csv" ] && [ -z "${copied[$run]:-}" ]; then
-        cp "$run/curve.csv" "$out/curves/$(config_of "$name")-seed-1.csv"
+        cp "$run/curve.csv" "$out/curves/$(config_of "$name")-seed-$(seed_of "$name").csv"
         copied[$run]=1
     fi
 done

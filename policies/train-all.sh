@@ -24,6 +24,15 @@ train() { # config [seed] [extra args…]
 train srl-kinematic 1
 train hrl-visual-clamp-drive 1
 train hrl-visual-enter-turn 1
+# Enter Turn, stage 2 (it exports the bundled model): a curriculum stage from the committed
+# checkpoint of stage 1 (its config's `start_from`, the run the bundled stage came from; point
+# it at runs/hrl-visual-enter-turn/seed-1 to chain a fresh stage 1), on a host whose Enter Turn
+# skips the turns before climbs in half of its tasks.
+echo "== hrl-visual-enter-turn stage 2 ($(date -u +%H:%M:%S))"
+$BIN train --config policies/configs/experiments/hrl-visual-enter-turn-climb-roll.toml \
+    --run-dir runs/hrl-visual-enter-turn-climb-roll/seed-5 \
+    > runs/logs/hrl-visual-enter-turn-climb-roll-seed-5.log 2>&1
+tail -n 2 runs/logs/hrl-visual-enter-turn-climb-roll-seed-5.log
 train hrl-visual-exit-turn 1
 train hrl-visual 1
 train srl-visual 1

@@ -693,17 +693,13 @@ mod tests {
     /// for a climbing bend, over parts 0..12 of tasks `seeds` of `skill-stretches-climbing`,
     /// with the host's Enter Turn skipping the turns before climbs in `share` of its tasks.
     fn climb_alignment_roll(share: f32, seeds: std::ops::Range<u64>) -> f32 {
-        let skills = [
-            pirate_policies::scripted::skill(Skill::ClampDrive),
-            Box::new(pirate_policies::scripted::EnterTurn::skipping_climb_turns(
-                share,
-            )) as _,
-            pirate_policies::scripted::skill(Skill::ExitTurn),
-        ];
-        let host = Box::new(pirate_policies::Hierarchical::new(
-            Box::new(pirate_policies::scripted::ScriptedMaster::default()),
-            skills,
-        ));
+        let host = crate::run::host_agent(
+            pirate_policies::onnx::card::SCRIPTED,
+            None,
+            Skill::EnterTurn,
+            share,
+        )
+        .unwrap();
         let c = StretchConfig {
             episodes_per_task: 12,
             ..StretchConfig::default()

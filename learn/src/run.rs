@@ -138,7 +138,7 @@ pub fn hosted_skill_env(
 /// `skills_from`, its master over those skill cards, with its own `skill` (the labeller) in
 /// the trained skill's slot; with `skips_climb_turns` above 0, its Enter Turn takes level
 /// bends into climbs without turning first in that share of tasks.
-fn host_agent(
+pub(crate) fn host_agent(
     name: &str,
     skills_from: Option<&str>,
     skill: Skill,

@@ -76,7 +76,7 @@ const APEX_INSIDE_ABOVE: Real = std::f32::consts::FRAC_PI_2;
 
 /// Whether level bend `b` turns up into a climb: the bend after it is climbing, so the pipe
 /// between them rises.
-fn turns_up_into_climb(s: &Sensed, b: &Bend) -> bool {
+pub fn turns_up_into_climb(s: &Sensed, b: &Bend) -> bool {
     s.bends.get(b.index + 1).is_some_and(|n| n.climbing)
 }
 

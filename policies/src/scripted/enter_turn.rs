@@ -231,9 +231,8 @@ impl EnterTurn {
 const SKIP_SALT: u64 = 0x5c1b_7a11_0c11_3b00;
 
 /// Whether the bend the rules work on is level and turns up into a climb.
-fn turns_up_into_climb(s: &Sensed) -> bool {
-    handoff::focus(s)
-        .is_some_and(|b| !b.climbing && s.bends.get(b.index + 1).is_some_and(|n| n.climbing))
+fn focus_turns_up_into_climb(s: &Sensed) -> bool {
+    handoff::focus(s).is_some_and(|b| !b.climbing && handoff::turns_up_into_climb(s, &b))
 }
 
 impl Policy for EnterTurn {
@@ -256,7 +255,7 @@ impl Policy for EnterTurn {
         let j = Joints::new(w);
         let s = sense(w);
         let misaligned = s.front_roll_error.is_some_and(|e| e.abs() > ALIGN_ABOVE)
-            && !(self.skips_climb_turns && turns_up_into_climb(&s));
+            && !(self.skips_climb_turns && focus_turns_up_into_climb(&s));
         let (mut st, fresh) = State::resume(self.state, ctx, &s, || {
             if misaligned {
                 Phase::OpenFront

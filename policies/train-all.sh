@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Trains every learned agent of the README's tables and the state-set study, in order, each
 # resumable: run it again after an interruption and every run continues from its checkpoint
-# (finished runs are skipped). Models and cards go to policies/models/, run directories
-# (checkpoints, curve.csv) to runs/, logs to runs/logs/.
+# (finished runs are skipped). Models and cards go to policies/models/ (a run whose bundled
+# card came from another config, such as Enter Turn's stage 1 under stage 2's card, exports
+# beside its checkpoint instead), run directories (checkpoints, curve.csv) to runs/, logs to
+# runs/logs/.
 #
 #   bash policies/train-all.sh            # uses `cargo run --release`
 #   PIRATE_BIN=/path/to/pirate bash policies/train-all.sh

@@ -50,7 +50,9 @@ pub struct RunArgs {
     /// Default: `runs/NAME/seed-SEED`.
     #[arg(long)]
     pub run_dir: Option<PathBuf>,
-    /// Where the finished model and card go (default: `policies/models`); `--no-export` skips.
+    /// Where the finished model and card go. Default: `policies/models`, unless the card of
+    /// the same name there was trained from another config (then `RUN_DIR/model`).
+    /// `--no-export` skips.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Do not export when finished.
@@ -167,8 +169,22 @@ fn one_run(args: RunArgs) -> anyhow::Result<()> {
     let run_dir = args
         .run_dir
         .unwrap_or_else(|| PathBuf::from(format!("runs/{}/seed-{}", config.name, config.seed)));
-    let out =
-        (!args.no_export).then(|| args.out.unwrap_or_else(|| PathBuf::from("policies/models")));
+    let out = match (args.no_export, args.out) {
+        (true, _) => None,
+        (false, Some(out)) => Some(out),
+        (false, None) => Some(default_out(
+            Path::new(BUNDLED),
+            &config.name,
+            &path,
+            &run_dir,
+        )),
+    };
+    if let Some(out) = out.as_deref().filter(|o| *o != Path::new(BUNDLED)) {
+        tracing::info!(
+            "exporting to {} when finished (`--out {BUNDLED}` replaces the bundled card)",
+            out.display()
+        );
+    }
     let deadline = args
         .max_minutes
         .map(|m| Instant::now() + Duration::from_secs_f64(m * 60.0));
@@ -198,6 +214,33 @@ fn one_run(args: RunArgs) -> anyhow::Result<()> {
         None => {}
     }
     Ok(())
+}
+
+/// The bundled models' directory, where a run exports by default.
+const BUNDLED: &str = "policies/models";
+
+/// Where a run of the config at `config` exports without `--out`: `bundled`, unless the card
+/// of the same name there was trained from another config, then `RUN_DIR/model`. An
+/// experiment that shares an agent's name (a curriculum stage, a variant) so cannot replace
+/// the bundled model just by finishing; a card that does not read is replaced as before.
+fn default_out(bundled: &Path, name: &str, config: &Path, run_dir: &Path) -> PathBuf {
+    let trained_from = std::fs::read_to_string(bundled.join(format!("{name}.json")))
+        .ok()
+        .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
+        .and_then(|card| card["training"]["config"].as_str().map(PathBuf::from));
+    match trained_from {
+        Some(from) if !same_file(&from, config) => run_dir.join("model"),
+        _ => bundled.to_path_buf(),
+    }
+}
+
+/// Whether `a` and `b` name the same file (as given, or once both resolve).
+fn same_file(a: &Path, b: &Path) -> bool {
+    a == b
+        || matches!(
+            (a.canonicalize(), b.canonicalize()),
+            (Ok(a), Ok(b)) if a == b
+        )
 }
 
 /// What a finished (or stopped) run prints last: its steps and wall time, and for a
@@ -310,6 +353,28 @@ fn grid(args: GridArgs) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_run_exports_beside_its_checkpoint_where_the_bundled_card_came_from_another_config() {
+        let bundled = tempfile::tempdir().unwrap();
+        let run_dir = Path::new("runs/x/seed-1");
+        let ours = bundled.path().join("ours.toml");
+        std::fs::write(&ours, "").unwrap();
+        let card = |config: &Path| {
+            let text = serde_json::json!({ "name": "a", "training": { "config": config } });
+            std::fs::write(bundled.path().join("a.json"), text.to_string()).unwrap();
+        };
+        let out = |config: &Path| default_out(bundled.path(), "a", config, run_dir);
+        assert_eq!(out(&ours), bundled.path(), "no card yet");
+        card(Path::new("policies/configs/other.toml"));
+        assert_eq!(out(&ours), run_dir.join("model"));
+        card(&ours);
+        assert_eq!(out(&ours), bundled.path());
+        let spelled_otherwise = bundled.path().join(".").join("ours.toml");
+        assert_eq!(out(&spelled_otherwise), bundled.path());
+        std::fs::write(bundled.path().join("a.json"), "not json").unwrap();
+        assert_eq!(out(&ours), bundled.path(), "an unreadable card is replaced");
+    }
 
     #[test]
     fn a_curriculum_stage_closes_with_its_own_and_the_earlier_runs_steps() {

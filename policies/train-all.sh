@@ -13,13 +13,13 @@ cd "$(dirname "$0")/.."
 BIN=${PIRATE_BIN:-"cargo run --release --"}
 mkdir -p runs/logs
 
-train() { # config [seed] [extra args…]
+train() { # config (under policies/configs/) [seed] [extra args…]
     local name=$1 seed=${2:-1}
     shift 2 || shift $#
     echo "== $name seed $seed ($(date -u +%H:%M:%S))"
     $BIN train --config "policies/configs/$name.toml" --seed "$seed" "$@" \
-        > "runs/logs/$name-seed-$seed.log" 2>&1
-    tail -n 2 "runs/logs/$name-seed-$seed.log"
+        > "runs/logs/$(basename "$name")-seed-$seed.log" 2>&1
+    tail -n 2 "runs/logs/$(basename "$name")-seed-$seed.log"
 }
 
 # The comparison table's agents (exported to policies/models/).
@@ -30,11 +30,7 @@ train hrl-visual-enter-turn 1
 # checkpoint of stage 1 (its config's `start_from`, the run the bundled stage came from; point
 # it at runs/hrl-visual-enter-turn/seed-1 to chain a fresh stage 1), on a host whose Enter Turn
 # skips the turns before climbs in half of its tasks.
-echo "== hrl-visual-enter-turn stage 2 ($(date -u +%H:%M:%S))"
-$BIN train --config policies/configs/experiments/hrl-visual-enter-turn-climb-roll.toml \
-    --run-dir runs/hrl-visual-enter-turn-climb-roll/seed-5 \
-    > runs/logs/hrl-visual-enter-turn-climb-roll-seed-5.log 2>&1
-tail -n 2 runs/logs/hrl-visual-enter-turn-climb-roll-seed-5.log
+train experiments/hrl-visual-enter-turn-climb-roll 5 --run-dir runs/hrl-visual-enter-turn-climb-roll/seed-5
 train hrl-visual-exit-turn 1
 train hrl-visual 1
 train srl-visual 1

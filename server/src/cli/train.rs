@@ -172,19 +172,18 @@ fn one_run(args: RunArgs) -> anyhow::Result<()> {
     let out = match (args.no_export, args.out) {
         (true, _) => None,
         (false, Some(out)) => Some(out),
-        (false, None) => Some(default_out(
-            Path::new(BUNDLED),
-            &config.name,
-            &path,
-            &run_dir,
-        )),
+        (false, None) => {
+            let out = default_out(Path::new(BUNDLED), &config.name, &path, &run_dir);
+            if out != Path::new(BUNDLED) {
+                tracing::info!(
+                    "the bundled {} came from another config: exporting to {} when finished (`--out {BUNDLED}` replaces it)",
+                    config.name,
+                    out.display()
+                );
+            }
+            Some(out)
+        }
     };
-    if let Some(out) = out.as_deref().filter(|o| *o != Path::new(BUNDLED)) {
-        tracing::info!(
-            "exporting to {} when finished (`--out {BUNDLED}` replaces the bundled card)",
-            out.display()
-        );
-    }
     let deadline = args
         .max_minutes
         .map(|m| Instant::now() + Duration::from_secs_f64(m * 60.0));

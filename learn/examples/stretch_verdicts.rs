@@ -5,7 +5,8 @@
 //! runs every stretch of tasks SEED..SEED+TASKS of the config's environment (one env),
 //! acting by the expert (one stretch per task, as the host's expert cannot start from a
 //! snapshot) or, given CARD (a skill's `.json` card), by the model's mean. It
-//! prints one line per stretch and a count per verdict. Run it on development seeds (0–99).
+//! prints one line per stretch and a count per verdict, climb alignments counted apart. Run
+//! it on development seeds (0–99).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -61,6 +62,11 @@ fn main() {
                         (None, None) => "?".into(),
                     };
                 }
+            };
+            let how = if env.lines_up_for_climb() {
+                format!("{how} (climb alignment)")
+            } else {
+                how
             };
             println!("task {task} part {part}: {how} after {steps} steps");
             let c = counts.entry(how).or_default();

@@ -17,8 +17,9 @@ use pirate_sim::env::RewardTerms;
 pub const CURVE_FILE: &str = "curve.csv";
 
 /// Columns of `curve.csv`, in order: the update's stats, then the recent episodes' mean
-/// reward by term (`reward_` and a [`RewardTerms::NAMES`] entry; absent in older curves).
-pub const CURVE_COLUMNS: [&str; 19] = [
+/// reward by term (`reward_` and a [`RewardTerms::NAMES`] entry; absent in older curves), then
+/// the success rate of the recent climb alignments (absent in older curves).
+pub const CURVE_COLUMNS: [&str; 20] = [
     "update",
     "steps",
     "wall_s",
@@ -38,10 +39,8 @@ pub const CURVE_COLUMNS: [&str; 19] = [
     "reward_shaping",
     "reward_bonus",
     "reward_penalty",
+    "climb_success_rate",
 ];
-
-/// Columns of the curves written before the reward terms were logged.
-const OLD_COLUMNS: usize = 13;
 
 /// One row of `curve.csv`: an update's stats and the wall time when it finished; a value that
 /// was not finite (no episode had ended yet) is `None`.
@@ -91,6 +90,10 @@ pub struct CurveRow {
     /// Mean failure penalty.
     #[serde(default)]
     pub reward_penalty: Option<f32>,
+    /// Success rate of the recent stretches lining the robot up for a climbing bend (none
+    /// in a run without them).
+    #[serde(default)]
+    pub climb_success_rate: Option<f32>,
 }
 
 impl CurveRow {
@@ -117,11 +120,12 @@ impl CurveRow {
             reward_shaping: finite(s.mean_terms[3]),
             reward_bonus: finite(s.mean_terms[4]),
             reward_penalty: finite(s.mean_terms[5]),
+            climb_success_rate: finite(s.climb_success_rate),
         }
     }
 
     /// The row's fields as they are written (serde's CSV writer would print floats otherwise).
-    fn record(&self) -> [String; 19] {
+    fn record(&self) -> [String; 20] {
         let v = |v: Option<f32>| v.map(|v| v.to_string()).unwrap_or_default();
         [
             self.update.to_string(),
@@ -143,6 +147,7 @@ impl CurveRow {
             v(self.reward_shaping),
             v(self.reward_bonus),
             v(self.reward_penalty),
+            v(self.climb_success_rate),
         ]
     }
 }
@@ -207,11 +212,10 @@ pub fn trim(path: &Path, updates: u64) -> Fallible<()> {
                 rows.push(record);
             }
         }
-        // A curve from before the reward terms gets empty term fields.
+        // A curve from before the later columns gets them empty.
         for row in &mut rows {
-            if row.len() == OLD_COLUMNS {
-                row.extend(std::iter::repeat_n("", CURVE_COLUMNS.len() - OLD_COLUMNS));
-            }
+            let missing = CURVE_COLUMNS.len().saturating_sub(row.len());
+            row.extend(std::iter::repeat_n("", missing));
         }
         rows
     } else {
@@ -334,6 +338,19 @@ mod tests {
             std::fs::read_to_string(&copy).unwrap(),
             first.join("\n") + "\n"
         );
+        // A curve from before the climb column keeps its rows, the column left empty.
+        let terms = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../docs/results/curves/hrl-visual-enter-turn-climb-roll-seed-5.csv");
+        let before = dir.path().join("terms.csv");
+        std::fs::copy(&terms, &before).unwrap();
+        trim(&before, u64::MAX).unwrap();
+        let rows = read(&before).unwrap();
+        assert_eq!(rows, read(&terms).unwrap());
+        assert!(rows.iter().all(|r| r.climb_success_rate.is_none()));
+        let trimmed = std::fs::read_to_string(&before).unwrap();
+        assert!(trimmed
+            .lines()
+            .all(|l| l.split(',').count() == CURVE_COLUMNS.len()));
         let fresh = dir.path().join("fresh.csv");
         trim(&fresh, 0).unwrap();
         assert_eq!(

@@ -38,6 +38,12 @@ pub trait TrainEnv: Environment<Action = [f32]> {
         debug_assert!(part < self.episodes_per_task());
         self.reset(seed)
     }
+
+    /// Whether the running (or just ended) episode is a stretch lining the robot up for a
+    /// climbing bend, which the learning curve counts apart; false, the default, elsewhere.
+    fn lines_up_for_climb(&self) -> bool {
+        false
+    }
 }
 
 /// The pipe environments of a run: one [`Env`] per scenario, the episode seed choosing which.

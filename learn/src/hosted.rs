@@ -333,6 +333,7 @@ impl HostedSkillEnv {
         let verdict = running.judge(&s, step.info.succeeded(), c);
         let over = verdict.is_some_and(Verdict::is_terminal) || step.terminated;
         step.info.reward_terms.shaping = running.shaping(&s, over, self.gamma, c);
+        step.info.reward_terms.progress = running.paid_progress(step.info.reward_terms.progress, c);
         let Some(verdict) = verdict else {
             return settled(step);
         };
@@ -431,6 +432,13 @@ impl Environment for HostedSkillEnv {
 }
 
 impl TrainEnv for HostedSkillEnv {
+    /// Whether the running stretch is an Enter Turn's lining up for a climbing bend.
+    fn lines_up_for_climb(&self) -> bool {
+        self.running
+            .as_ref()
+            .is_some_and(Stretch::lines_up_for_climb)
+    }
+
     /// The host's own skill's action for the current state (asked of the host once per state).
     fn expert_action(&mut self) -> Fallible<Vec<f32>> {
         if self.snapshots() {
@@ -717,7 +725,9 @@ mod tests {
             for part in 0..12 {
                 env.reset_part(seed, part);
                 let s = env.sensed().unwrap();
-                if pirate_policies::handoff::focus(&s).is_some_and(|b| b.climbing) {
+                let climb = pirate_policies::handoff::focus(&s).is_some_and(|b| b.climbing);
+                assert_eq!(env.lines_up_for_climb(), climb, "task {seed} part {part}");
+                if climb {
                     worst = worst.max(s.front_roll_error.map_or(0.0, f32::abs));
                 }
             }

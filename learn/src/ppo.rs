@@ -64,6 +64,9 @@ pub struct UpdateStats {
     pub mean_distance_m: f32,
     /// Their success rate.
     pub success_rate: f32,
+    /// The success rate of the last [`CURVE_WINDOW`] stretches lining the robot up for a
+    /// climbing bend (NaN before the first ends).
+    pub climb_success_rate: f32,
     /// Mean clipped surrogate loss of the last epoch.
     pub policy_loss: f32,
     /// Mean value loss of the last epoch.
@@ -108,6 +111,10 @@ pub struct Progress {
     pub episodes: u64,
     /// The last [`CURVE_WINDOW`] finished episodes.
     pub recent: VecDeque<EpisodeStats>,
+    /// Whether each of the last [`CURVE_WINDOW`] finished stretches lining the robot up for a
+    /// climbing bend succeeded: few enough of the episodes to be counted apart.
+    #[serde(default)]
+    pub recent_climbs: VecDeque<bool>,
     /// Steps of the earlier curriculum stages the run started from
     /// ([`crate::config::TrainConfig::start_from`]).
     #[serde(default)]
@@ -118,6 +125,12 @@ impl Progress {
     /// Counts a finished episode.
     pub fn episode(&mut self, ep: EpisodeStats) {
         self.episodes += 1;
+        if ep.climb_alignment {
+            self.recent_climbs.push_back(ep.success);
+            if self.recent_climbs.len() > CURVE_WINDOW {
+                self.recent_climbs.pop_front();
+            }
+        }
         self.recent.push_back(ep);
         if self.recent.len() > CURVE_WINDOW {
             self.recent.pop_front();
@@ -150,6 +163,10 @@ impl Progress {
             mean_reward: mean(&|e| e.reward),
             mean_distance_m: mean(&|e| e.distance_m),
             success_rate: mean(&|e| f32::from(u8::from(e.success))),
+            climb_success_rate: match self.recent_climbs.len() {
+                0 => f32::NAN,
+                n => self.recent_climbs.iter().filter(|s| **s).count() as f32 / n as f32,
+            },
             policy_loss: parts[0],
             value_loss: parts[1],
             entropy: parts[2],
@@ -343,6 +360,38 @@ branch = [32]
             .unwrap()
             .to_vec1()
             .unwrap()
+    }
+
+    #[test]
+    fn climb_alignments_are_counted_apart_over_their_own_window() {
+        let episode = |climb: bool, success: bool| EpisodeStats {
+            reward: 0.0,
+            steps: 1,
+            distance_m: 0.0,
+            success,
+            terms: Default::default(),
+            climb_alignment: climb,
+        };
+        let mut p = Progress::default();
+        let stats = |p: &Progress| p.stats([0.0; 5], 0, Instant::now(), 0.0);
+        p.episode(episode(false, true));
+        assert!(stats(&p).climb_success_rate.is_nan(), "none yet");
+        p.episode(episode(true, false));
+        p.episode(episode(true, true));
+        for _ in 0..CURVE_WINDOW {
+            p.episode(episode(false, true));
+        }
+        let s = stats(&p);
+        assert_eq!(
+            s.success_rate, 1.0,
+            "the level turns fill the common window"
+        );
+        assert_eq!(s.climb_success_rate, 0.5, "the climbs keep theirs");
+        for _ in 0..CURVE_WINDOW {
+            p.episode(episode(true, true));
+        }
+        assert_eq!(stats(&p).climb_success_rate, 1.0);
+        assert_eq!(p.recent_climbs.len(), CURVE_WINDOW);
     }
 
     #[test]

@@ -71,6 +71,11 @@ pub struct StretchConfig {
     /// a learned Enter Turn, which takes such bends as they come, meets them a quarter or half
     /// a turn off.
     pub host_skips_climb_turns: f32,
+    /// Share of the forward progress term paid in an Enter Turn stretch lining the robot up
+    /// for a climbing bend ([`Stretch::lines_up_for_climb`]), whose goal is being lined up,
+    /// not moving on: 1 pays it as in every other stretch, 0 not at all. Sliding back is
+    /// charged in full either way.
+    pub climb_alignment_progress: f32,
 }
 
 impl Default for StretchConfig {
@@ -91,6 +96,7 @@ impl Default for StretchConfig {
             clamp_weight: 0.0,
             in_line_weight: 0.0,
             host_skips_climb_turns: 0.0,
+            climb_alignment_progress: 1.0,
         }
     }
 }
@@ -110,6 +116,10 @@ impl StretchConfig {
             (
                 (0.0..=1.0).contains(&self.host_skips_climb_turns),
                 "`env.stretch.host_skips_climb_turns` must be in [0, 1]",
+            ),
+            (
+                (0.0..=1.0).contains(&self.climb_alignment_progress),
+                "`env.stretch.climb_alignment_progress` must be in [0, 1]",
             ),
             (self.bonus.is_finite(), "`env.stretch.bonus` must be finite"),
             (
@@ -276,6 +286,22 @@ impl Stretch {
     /// The bend the stretch works on (none: Clamp Drive to the end of the network).
     pub fn bend(&self) -> Option<&Bend> {
         self.bend.as_ref()
+    }
+
+    /// Whether the stretch is an Enter Turn lining the robot up for a climbing bend: its goal
+    /// is being lined up ([`handoff::handed_over`]), which Clamp Drive then takes.
+    pub fn lines_up_for_climb(&self) -> bool {
+        self.skill == Skill::EnterTurn && self.bend.is_some_and(|b| b.climbing)
+    }
+
+    /// The progress term `progress` of a step as the stretch pays it: forward progress scaled
+    /// by [`StretchConfig::climb_alignment_progress`] while lining up for a climb.
+    pub fn paid_progress(&self, progress: f32, c: &StretchConfig) -> f32 {
+        if self.lines_up_for_climb() && progress > 0.0 {
+            progress * c.climb_alignment_progress
+        } else {
+            progress
+        }
     }
 
     /// Whether a Clamp Drive that began lined up for a climbing bend hands it back to an
@@ -453,6 +479,51 @@ mod tests {
         }
         assert_eq!(last, Some(Verdict::Stalled));
         assert!(Verdict::Stalled.is_failure() && !Verdict::TooLong.is_failure());
+    }
+
+    #[test]
+    fn lining_up_for_a_climb_pays_forward_progress_only_its_share() {
+        let c = StretchConfig {
+            climb_alignment_progress: 0.0,
+            ..StretchConfig::default()
+        };
+        let climb = vec![Bend::climb(0, 1.0, 1.3, Vector::Y)];
+        let below = Sensed::straight_at(0.97, climb);
+        let lining_up = Stretch::begin(Skill::EnterTurn, &below, &c);
+        assert!(lining_up.lines_up_for_climb());
+        assert_eq!(
+            lining_up.paid_progress(0.3, &c),
+            0.0,
+            "moving on is not its goal"
+        );
+        assert_eq!(
+            lining_up.paid_progress(-0.2, &c),
+            -0.2,
+            "sliding back still costs"
+        );
+        let half = StretchConfig {
+            climb_alignment_progress: 0.5,
+            ..c
+        };
+        assert_eq!(lining_up.paid_progress(0.3, &half), 0.15);
+        let turn = Stretch::begin(Skill::EnterTurn, &at(0.97), &c);
+        assert!(
+            !turn.lines_up_for_climb(),
+            "a level bend is turned, not lined up for"
+        );
+        assert_eq!(turn.paid_progress(0.3, &c), 0.3);
+        let drive = Stretch::begin(Skill::ClampDrive, &below, &c);
+        assert!(
+            !drive.lines_up_for_climb(),
+            "Clamp Drive takes the climb itself"
+        );
+        assert_eq!(drive.paid_progress(0.3, &c), 0.3);
+        assert!(StretchConfig {
+            climb_alignment_progress: 1.5,
+            ..c
+        }
+        .check()
+        .is_err());
     }
 
     #[test]

@@ -27,6 +27,10 @@ pub struct EpisodeStats {
     /// The reward summed by term.
     #[serde(default)]
     pub terms: RewardTerms,
+    /// Whether it was a stretch lining the robot up for a climbing bend
+    /// ([`TrainEnv::lines_up_for_climb`]).
+    #[serde(default)]
+    pub climb_alignment: bool,
 }
 
 /// One env's step as the trainer sees it.
@@ -126,6 +130,7 @@ impl Slot {
             distance_m: info.progress_m,
             success: info.succeeded(),
             terms: self.terms,
+            climb_alignment: self.env.lines_up_for_climb(),
         };
         Stepped {
             obs: self.begin(),

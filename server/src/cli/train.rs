@@ -150,8 +150,13 @@ fn bar(total: u64) -> ProgressBar {
 }
 
 fn message(s: &UpdateStats) -> String {
+    let climbs = if s.climb_success_rate.is_finite() {
+        format!(" (climb alignments {:.0}%)", 100.0 * s.climb_success_rate)
+    } else {
+        String::new()
+    };
     format!(
-        "update {} · episode reward {:.2} · distance {:.2} m · success {:.0}% · {:.0} steps/s ({:.0}% learning)",
+        "update {} · episode reward {:.2} · distance {:.2} m · success {:.0}%{climbs} · {:.0} steps/s ({:.0}% learning)",
         s.update,
         s.mean_reward,
         s.mean_distance_m,

@@ -1,7 +1,7 @@
 //! `pirate table`: the paper's comparison as one Markdown table — each agent on the
 //! evaluation pipe (distance, success) and on unseen `dynamic-5-junction` networks (success
-//! rate), the same under sensor noise, and the human operators' trials from the study
-//! database.
+//! rate), the same under sensor noise (the pipe then run several times, each with its own
+//! noise), and the human operators' trials from the study database.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -19,7 +19,8 @@ pub struct TableArgs {
     /// Agents to compare, in row order.
     #[arg(long, value_delimiter = ',', default_value = "scripted,naive-drive")]
     pub agents: Vec<String>,
-    /// The evaluation pipe (one episode, seed 0).
+    /// The evaluation pipe: one episode without noise (its start does not depend on the
+    /// seed), `pipe_runs` under each noise level.
     #[arg(long, default_value = "eval-5-junction")]
     pub eval_scenario: String,
     /// The generator of unseen networks.
@@ -38,6 +39,11 @@ pub struct TableArgs {
     /// Unseen networks per agent and noise level.
     #[arg(long, default_value_t = 10)]
     pub noise_episodes: u32,
+    /// Runs of the evaluation pipe per agent and noise level, each with the noise of its own
+    /// seed (`first_seed`, `first_seed` + 1, …): one noisy run is one draw, which a single
+    /// unlucky reading can decide.
+    #[arg(long, default_value_t = 10)]
+    pub pipe_runs: u32,
     /// The study database whose human trials join the table (default: the server's).
     #[arg(long)]
     pub db: Option<PathBuf>,
@@ -75,14 +81,26 @@ fn row(
     dyn_eps: u32,
     threads: usize,
 ) -> anyhow::Result<Row> {
+    let pipe_runs = if noise == NoiseConfig::default() {
+        1
+    } else {
+        a.pipe_runs
+    };
     tracing::info!(
-        "{agent}: {} and {dyn_eps} × {}",
+        "{agent}: {pipe_runs} × {} and {dyn_eps} × {}",
         a.eval_scenario,
         a.dynamic_scenario
     );
     Ok(Row {
         agent: agent.to_string(),
-        eval: eval(&a.eval_scenario, agent, 1, 0, noise, threads)?,
+        eval: eval(
+            &a.eval_scenario,
+            agent,
+            pipe_runs,
+            a.first_seed,
+            noise,
+            threads,
+        )?,
         dynamic: eval(
             &a.dynamic_scenario,
             agent,
@@ -94,25 +112,52 @@ fn row(
     })
 }
 
+/// The table's pipe columns' headers for `runs` runs of the pipe.
+fn pipe_headers(scenario: &str, runs: usize) -> String {
+    if runs == 1 {
+        format!("`{scenario}` distance (m) | `{scenario}` success")
+    } else {
+        format!("`{scenario}` mean distance (m), {runs} runs | `{scenario}` runs finished")
+    }
+}
+
+/// The pipe cells of `report`: the distance and whether it finished for one run, the mean
+/// distance and how many of them finished for several.
+fn pipe_cells(report: &EvalReport) -> String {
+    match report.episodes.as_slice() {
+        [e] => format!(
+            "{:.2} | {}",
+            e.distance_m,
+            if e.success { "yes" } else { "no" }
+        ),
+        runs => format!(
+            "{:.2} | {} of {}",
+            report.mean_distance_m,
+            runs.iter().filter(|e| e.success).count(),
+            runs.len()
+        ),
+    }
+}
+
 fn table(a: &TableArgs, rows: &[Row], md: &mut String) {
     let _ = writeln!(
         md,
-        "| agent | `{}` distance (m) | `{}` success | `{}` success rate ({} unseen seeds from {}) | mean distance (m) |",
-        a.eval_scenario,
-        a.eval_scenario,
+        "| agent | {} | `{}` success rate ({} unseen seeds from {}) | mean distance (m) |",
+        pipe_headers(
+            &a.eval_scenario,
+            rows.first().map_or(1, |r| r.eval.episodes.len())
+        ),
         a.dynamic_scenario,
         rows.first().map_or(0, |r| r.dynamic.episodes.len()),
         a.first_seed
     );
     md.push_str("|---|---|---|---|---|\n");
     for r in rows {
-        let e = &r.eval.episodes[0];
         let _ = writeln!(
             md,
-            "| {} | {:.2} | {} | {:.2} | {:.2} |",
+            "| {} | {} | {:.2} | {:.2} |",
             r.agent,
-            e.distance_m,
-            if e.success { "yes" } else { "no" },
+            pipe_cells(&r.eval),
             r.dynamic.success_rate,
             r.dynamic.mean_distance_m
         );
@@ -235,10 +280,36 @@ mod tests {
         let r = row(&a, "naive-drive", NoiseConfig::default(), 2, 1).expect("the row runs");
         let seeds: Vec<u64> = r.dynamic.episodes.iter().map(|e| e.seed).collect();
         assert_eq!(seeds, [0, 1]);
-        assert_eq!(r.eval.episodes.len(), 1, "the evaluation pipe runs once");
+        assert_eq!(r.eval.episodes.len(), 1, "without noise the pipe runs once");
         let mut md = String::new();
         table(&a, &[r], &mut md);
         assert!(md.contains("(2 unseen seeds from 0)"), "{md}");
+        assert!(md.contains("`straight-2m` success |"), "{md}");
+    }
+
+    #[test]
+    fn under_noise_the_pipe_runs_once_per_evaluation_seed_and_reports_the_mean() {
+        let a = Cli::parse_from([
+            "table",
+            "--eval-scenario",
+            "straight-2m",
+            "--dynamic-scenario",
+            "straight-2m",
+            "--pipe-runs",
+            "3",
+        ])
+        .table;
+        let r = row(&a, "naive-drive", NoiseConfig::scaled(1.0), 1, 1).expect("the row runs");
+        let seeds: Vec<u64> = r.eval.episodes.iter().map(|e| e.seed).collect();
+        assert_eq!(seeds, [100, 101, 102]);
+        let mut md = String::new();
+        table(&a, &[r], &mut md);
+        assert!(
+            md.contains("`straight-2m` mean distance (m), 3 runs | `straight-2m` runs finished"),
+            "{md}"
+        );
+        let finished = md.lines().last().unwrap().split(" | ").nth(2).unwrap();
+        assert!(finished.ends_with(" of 3"), "{md}");
     }
 
     #[test]
@@ -261,6 +332,8 @@ mod tests {
             "1",
             "--noise-episodes",
             "1",
+            "--pipe-runs",
+            "2",
             "--threads",
             "1",
             "--db",

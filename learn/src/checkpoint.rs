@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::TrainConfig;
 use super::error::{create_dir, read_text, write_file, Fallible, FileOp, LearnError};
+use super::held_noise::HeldNoise;
 use super::learner::Learner;
 use super::normalizer::Normalizer;
 use super::ppo::{Progress, Trainer};
@@ -43,6 +44,9 @@ pub struct TrainState {
     pub norm: Normalizer,
     /// Each env's running episode.
     pub envs: Vec<SlotState>,
+    /// Each env's held exploration noise (empty unless `ppo.noise_hold` is above 1).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub held: Vec<HeldNoise>,
 }
 
 /// Writes a file through a temporary beside it, so a crash never leaves half a checkpoint.
@@ -161,6 +165,7 @@ pub fn save(trainer: &Trainer, wall_s: f64, dir: &Path) -> Fallible<()> {
         rng: rng_state(&trainer.rng),
         norm: trainer.learner.norm.clone(),
         envs: trainer.envs.state(),
+        held: trainer.held.clone(),
     };
     write(dir, &tensors, &state)
 }
@@ -181,6 +186,9 @@ pub fn load(trainer: &mut Trainer, dir: &Path) -> Fallible<f64> {
     trainer.rng = rng_from(state.rng);
     trainer.learner.norm = state.norm;
     trainer.envs.restore(state.envs)?;
+    if !trainer.held.is_empty() {
+        trainer.held = state.held;
+    }
     Ok(state.wall_s)
 }
 

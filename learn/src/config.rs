@@ -233,6 +233,11 @@ pub struct PpoConfig {
     /// between the collecting and the current policy exceeds 1.5 × this (absent: every
     /// epoch runs, as in the paper's trainer).
     pub target_kl: Option<f32>,
+    /// Control steps for which a continuous policy's exploration noise is held
+    /// (`held_noise.rs`; drawn again at each episode's start): 1 draws it every step, as the
+    /// paper's trainer does; above 1 a sustained deviation from the mean is explored.
+    /// Regimes `srl` and `skill` only.
+    pub noise_hold: u32,
 }
 
 impl Default for PpoConfig {
@@ -251,6 +256,7 @@ impl Default for PpoConfig {
             obs_clip: 10.0,
             init_log_std: -0.5,
             target_kl: None,
+            noise_hold: 1,
         }
     }
 }
@@ -345,7 +351,7 @@ impl TrainConfig {
     /// Checks values that TOML types cannot; names the first bad field.
     pub fn validate(&self) -> Fallible<()> {
         let p = &self.ppo;
-        let checks: [(bool, &str); 15] = [
+        let checks: [(bool, &str); 17] = [
             (!self.name.is_empty(), "`name` is empty"),
             (self.total_steps > 0, "`total_steps` must be positive"),
             (self.num_envs > 0, "`num_envs` must be positive"),
@@ -369,6 +375,11 @@ impl TrainConfig {
                 "`ppo.minibatch` must be in 1..=train_batch",
             ),
             (p.epochs > 0, "`ppo.epochs` must be positive"),
+            (p.noise_hold > 0, "`ppo.noise_hold` must be positive"),
+            (
+                p.noise_hold == 1 || matches!(self.regime, Regime::Srl | Regime::Skill),
+                "`ppo.noise_hold` above 1 is for regimes `srl` and `skill`",
+            ),
             (
                 p.target_kl.is_none_or(|k| k > 0.0 && k.is_finite()),
                 "`ppo.target_kl` must be positive",

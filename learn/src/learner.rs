@@ -172,12 +172,23 @@ impl Learner {
 
     /// Samples an action for each raw observation, with its log-probability and value.
     pub fn act(&self, rng: &mut ChaCha8Rng, rows: &[Vec<f32>]) -> Fallible<Acted> {
+        self.act_with(rng, rows, None)
+    }
+
+    /// [`Learner::act`], a continuous policy's standard normal draws given per row (`z`,
+    /// one value per action component: held noise) instead of drawn from `rng`.
+    pub fn act_with(
+        &self,
+        rng: &mut ChaCha8Rng,
+        rows: &[Vec<f32>],
+        z: Option<&[Vec<f32>]>,
+    ) -> Fallible<Acted> {
         let n = rows.len();
         let obs = self.normalised(rows);
         let x = Self::tensor(obs.clone(), n)?;
         let (head, v) = self.net.forward(&x)?;
         let head_rows: Vec<Vec<f32>> = head.to_vec2()?;
-        let (actions, logp) = self.sample(rng, &head_rows)?;
+        let (actions, logp) = self.sample(rng, &head_rows, z)?;
         Ok(Acted {
             obs,
             actions,
@@ -189,11 +200,13 @@ impl Learner {
     /// One action per head row and its log-probability, computed from the draw itself (the
     /// same density as [`ActorCritic::log_prob_entropy`], without a second pass through
     /// candle): for a Gaussian `a = μ + σz`, `log p = Σ −z²/2 − log σ − ln(2π)/2` over the
-    /// unmasked components; for a categorical, the chosen logit's log-softmax.
+    /// unmasked components; for a categorical, the chosen logit's log-softmax. Given `z`
+    /// (one row per head row), a Gaussian's draws are taken from it.
     fn sample(
         &self,
         rng: &mut ChaCha8Rng,
         head: &[Vec<f32>],
+        held: Option<&[Vec<f32>]>,
     ) -> Fallible<(Vec<Vec<f32>>, Vec<f32>)> {
         let half_ln_2pi = 0.5 * (2.0 * std::f32::consts::PI).ln();
         match &self.net.space {
@@ -206,14 +219,19 @@ impl Learner {
                     .to_vec1()?;
                 Ok(head
                     .iter()
-                    .map(|mean| {
+                    .enumerate()
+                    .map(|(row, mean)| {
                         let mut logp = 0.0;
                         let action = mean
                             .iter()
                             .zip(&log_std)
                             .zip(mask)
-                            .map(|((m, ls), on)| {
-                                let z: f32 = StandardNormal.sample(rng);
+                            .enumerate()
+                            .map(|(k, ((m, ls), on))| {
+                                let z: f32 = match held {
+                                    Some(z) => z[row][k],
+                                    None => StandardNormal.sample(rng),
+                                };
                                 if *on {
                                     logp += -0.5 * z * z - ls - half_ln_2pi;
                                 }

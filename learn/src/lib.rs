@@ -13,6 +13,7 @@ pub mod env;
 pub mod error;
 pub mod export;
 pub mod heap;
+pub mod held_noise;
 pub mod hold;
 pub mod hosted;
 pub mod imitation;

@@ -11,6 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use super::config::TrainConfig;
 use super::env::TrainEnv;
 use super::error::{Fallible, LearnError};
+use super::held_noise::HeldNoise;
 use super::learner::{gae, Acted, Batch, Learner, LossParts};
 use super::vec_env::{EpisodeStats, VecEnv};
 use serde::{Deserialize, Serialize};
@@ -98,6 +99,9 @@ pub struct Trainer {
     pub rng: ChaCha8Rng,
     /// How far it has got.
     pub progress: Progress,
+    /// Each env's held exploration noise ([`crate::config::PpoConfig::noise_hold`] above 1;
+    /// empty otherwise).
+    pub held: Vec<HeldNoise>,
 }
 
 /// How far a run has got: counters, and the recent episodes the learning curve averages.
@@ -210,11 +214,17 @@ impl Trainer {
         envs: Vec<Box<dyn TrainEnv>>,
     ) -> Self {
         let envs = VecEnv::new(envs, config.seed, config.env.seed_offset);
+        let held = if config.ppo.noise_hold > 1 {
+            vec![HeldNoise::default(); envs.len()]
+        } else {
+            Vec::new()
+        };
         Self {
             rng: ChaCha8Rng::seed_from_u64(config.seed ^ 0x7070_6f00),
             learner,
             envs,
             progress: Progress::default(),
+            held,
             config,
         }
     }
@@ -237,7 +247,7 @@ impl Trainer {
                     self.record(&mut c, p, gamma)?;
                 }
                 let current = self.envs.obs()[range.clone()].to_vec();
-                let acted = self.learner.act(&mut self.rng, &current)?;
+                let acted = self.act(range.clone(), &current)?;
                 self.envs.send(range.start, acted.actions.clone());
                 if let Some(p) = pending.take() {
                     self.record(&mut c, p, gamma)?;
@@ -265,6 +275,20 @@ impl Trainer {
         Ok(batch)
     }
 
+    /// Samples the actions of the envs in `range` on their observations `current`, with the
+    /// envs' held noise if the run holds it.
+    fn act(&mut self, range: Range<usize>, current: &[Vec<f32>]) -> Fallible<Acted> {
+        if self.held.is_empty() {
+            return self.learner.act(&mut self.rng, current);
+        }
+        let (width, hold) = (self.learner.net.space.width(), self.config.ppo.noise_hold);
+        let z: Vec<Vec<f32>> = self.held[range]
+            .iter_mut()
+            .map(|h| h.next(&mut self.rng, width, hold))
+            .collect();
+        self.learner.act_with(&mut self.rng, current, Some(&z))
+    }
+
     /// Waits for the steps of the envs in `range` that acted as `acted` on `current`, and
     /// adds the transitions to `c`.
     fn record(
@@ -289,6 +313,9 @@ impl Trainer {
             c.rewards[k].push(r);
             c.dones[k].push(s.episode.is_some());
             if let Some(ep) = s.episode {
+                if let Some(h) = self.held.get_mut(k) {
+                    h.end_episode();
+                }
                 self.progress.episode(ep);
             }
             self.progress.steps += 1;
@@ -483,8 +510,46 @@ branch = [32]
 
     #[test]
     fn a_resumed_run_makes_the_same_next_update() {
+        resumes_exactly("");
+    }
+
+    /// Noise held for 7 steps, across 30-step batches and 25-step episodes: the checkpoint
+    /// falls inside a held draw.
+    #[test]
+    fn a_resumed_run_with_held_noise_makes_the_same_next_update() {
+        resumes_exactly("noise_hold = 7");
+    }
+
+    #[test]
+    fn held_noise_repeats_the_draw_and_white_noise_does_not() {
+        let act = |extra: &str| {
+            let mut t = trainer(
+                config(&format!("[ppo]\ntrain_batch = 60\nminibatch = 20\n{extra}")),
+                || Box::new(PointMass::new()),
+            );
+            let obs = vec![vec![0.2, -0.3]];
+            let a = t.act(0..1, &obs).unwrap();
+            let b = t.act(0..1, &obs).unwrap();
+            (a.actions, b.actions, a.logp, b.logp)
+        };
+        let (a, b, la, lb) = act("noise_hold = 4");
+        assert_eq!((a, la), (b, lb), "the same state, the same held draw");
+        let (a, b, _, _) = act("");
+        assert_ne!(a, b);
+        let mut bad = config("");
+        bad.ppo.noise_hold = 0;
+        assert!(bad.validate().is_err());
+        bad.ppo.noise_hold = 3;
+        bad.regime = crate::config::Regime::Master;
+        let err = bad.validate().unwrap_err().to_string();
+        assert!(err.contains("noise_hold"), "{err}");
+    }
+
+    fn resumes_exactly(extra: &str) {
         let dir = pirate_policies::onnx::testing::TempDir::new("ppo-resume");
-        let c = config("[ppo]\nlr = 1e-3\ntrain_batch = 60\nminibatch = 20\nepochs = 2");
+        let c = config(&format!(
+            "[ppo]\nlr = 1e-3\ntrain_batch = 60\nminibatch = 20\nepochs = 2\n{extra}"
+        ));
         let mut a = trainer(c.clone(), || Box::new(PointMass::new()));
         for _ in 0..3 {
             a.update().unwrap();

@@ -359,6 +359,35 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_progress_line_shows_climb_alignments_only_in_runs_that_have_them() {
+        let mut s = UpdateStats {
+            update: 7,
+            steps: 14336,
+            episodes: 40,
+            mean_reward: 1.5,
+            mean_distance_m: 2.0,
+            success_rate: 0.55,
+            climb_success_rate: 0.4,
+            policy_loss: 0.0,
+            value_loss: 0.0,
+            entropy: 0.0,
+            approx_kl: 0.0,
+            clip_frac: 0.0,
+            steps_per_s: 600.0,
+            learn_frac: 0.5,
+            mean_terms: [0.0; 6],
+        };
+        let line = message(&s);
+        assert!(
+            line.contains("success 55% (climb alignments 40%) · 600 steps/s"),
+            "{line}"
+        );
+        s.climb_success_rate = f32::NAN;
+        let line = message(&s);
+        assert!(line.contains("success 55% · 600 steps/s"), "{line}");
+    }
+
+    #[test]
     fn a_run_exports_beside_its_checkpoint_where_the_bundled_card_came_from_another_config() {
         let bundled = tempfile::tempdir().unwrap();
         let run_dir = Path::new("runs/x/seed-1");

@@ -52,6 +52,9 @@ struct Start {
     handover: Snapshot,
     /// Every [`GUIDE_EVERY`] steps of the host's stretch after it, in order.
     along: Vec<Snapshot>,
+    /// Whether the stretch lines the robot up for a climbing bend
+    /// ([`Stretch::lines_up_for_climb`]).
+    climb: bool,
 }
 
 /// The stretch starts of one task run by the host.
@@ -250,12 +253,17 @@ impl HostedSkillEnv {
                 break;
             }
             let handover = self.snapshot();
+            let climb = self.lines_up_for_climb_here();
             let mut along = Vec::new();
             let ended = matches!(
                 self.run_host(false, guided.then_some(&mut along)),
                 Handover::Ended(_)
             );
-            starts.push(Start { handover, along });
+            starts.push(Start {
+                handover,
+                along,
+                climb,
+            });
             if ended {
                 break;
             }
@@ -278,15 +286,24 @@ impl HostedSkillEnv {
             }
             self.task = Some(Task { seed, starts });
         }
+        let (guided, climb_share) = self
+            .stretch
+            .map_or((0.0, 0.0), |c| (c.guided, c.climb_share));
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ GUIDE_SALT ^ part.rotate_left(32));
+        let (draw, at) = (rng.random::<f32>(), rng.random::<f32>());
+        let to_climb = climb_share > 0.0 && rng.random::<f32>() < climb_share;
         let Some(start) = self.task.as_ref().and_then(|t| {
-            let n = t.starts.len() as u64;
-            (n > 0).then(|| &t.starts[(part % n) as usize])
+            let climbs: Vec<&Start> = t.starts.iter().filter(|s| s.climb).collect();
+            let pool = if to_climb && !climbs.is_empty() {
+                climbs
+            } else {
+                t.starts.iter().collect()
+            };
+            let n = pool.len() as u64;
+            (n > 0).then(|| pool[(part % n) as usize])
         }) else {
             return false;
         };
-        let guided = self.stretch.map_or(0.0, |c| c.guided);
-        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ GUIDE_SALT ^ part.rotate_left(32));
-        let (draw, at) = (rng.random::<f32>(), rng.random::<f32>());
         let snapshot = match start.along.len() {
             n if n > 0 && draw < guided => {
                 self.along_from = start.handover.env.world().map(sensing::sense);
@@ -312,6 +329,15 @@ impl HostedSkillEnv {
             }),
             _ => None,
         };
+    }
+
+    /// Whether a stretch of the trained skill starting at the current state would line the
+    /// robot up for a climbing bend.
+    fn lines_up_for_climb_here(&self) -> bool {
+        match (&self.stretch, self.sensed()) {
+            (Some(c), Some(s)) => Stretch::begin(self.skill, &s, c).lines_up_for_climb(),
+            _ => false,
+        }
     }
 
     /// Whether episodes start from snapshots of a task run once.
@@ -701,25 +727,7 @@ mod tests {
     /// for a climbing bend, over parts 0..12 of tasks `seeds` of `skill-stretches-climbing`,
     /// with the host's Enter Turn skipping the turns before climbs in `share` of its tasks.
     fn climb_alignment_roll(share: f32, seeds: std::ops::Range<u64>) -> f32 {
-        let host = crate::run::host_agent(
-            pirate_policies::onnx::card::SCRIPTED,
-            None,
-            Skill::EnterTurn,
-            share,
-        )
-        .unwrap();
-        let c = StretchConfig {
-            episodes_per_task: 12,
-            ..StretchConfig::default()
-        };
-        let mut env = HostedSkillEnv::new(
-            &["skill-stretches-climbing".to_string()],
-            &EnvConfig::default(),
-            host,
-            Skill::EnterTurn,
-        )
-        .unwrap()
-        .with_stretches(c, 0.99);
+        let mut env = climbing_env(share, 0.0);
         let mut worst: f32 = 0.0;
         for seed in seeds {
             for part in 0..12 {
@@ -733,6 +741,51 @@ mod tests {
             }
         }
         worst
+    }
+
+    /// An Enter Turn env over `skill-stretches-climbing` serving 12 episodes a task, its host's
+    /// Enter Turn skipping the turns before climbs in `skips` of its tasks, a share
+    /// `climb_share` of its episodes drawn from the climb alignments.
+    fn climbing_env(skips: f32, climb_share: f32) -> HostedSkillEnv {
+        let host = crate::run::host_agent(
+            pirate_policies::onnx::card::SCRIPTED,
+            None,
+            Skill::EnterTurn,
+            skips,
+        )
+        .unwrap();
+        let c = StretchConfig {
+            episodes_per_task: 12,
+            climb_share,
+            ..StretchConfig::default()
+        };
+        HostedSkillEnv::new(
+            &["skill-stretches-climbing".to_string()],
+            &EnvConfig::default(),
+            host,
+            Skill::EnterTurn,
+        )
+        .unwrap()
+        .with_stretches(c, 0.99)
+    }
+
+    #[test]
+    fn a_climb_share_draws_that_share_of_episodes_from_the_climb_alignments() {
+        let climbs = |climb_share: f32| {
+            let mut env = climbing_env(1.0, climb_share);
+            let mut n = 0;
+            for seed in 1000..1002 {
+                for part in 0..12 {
+                    env.reset_part(seed, part);
+                    n += usize::from(env.lines_up_for_climb());
+                }
+            }
+            n
+        };
+        let (plain, half, all) = (climbs(0.0), climbs(0.5), climbs(1.0));
+        assert!(plain > 0, "the tasks have climb alignments to draw");
+        assert_eq!(all, 24, "every episode a climb alignment");
+        assert!(plain < half && half < all, "{plain} < {half} < {all}");
     }
 
     #[test]

@@ -76,6 +76,12 @@ pub struct StretchConfig {
     /// not moving on: 1 pays it as in every other stretch, 0 not at all. Sliding back is
     /// charged in full either way.
     pub climb_alignment_progress: f32,
+    /// Share of episodes (with `episodes_per_task` above 1) that start at one of the task's
+    /// Enter Turn stretches lining the robot up for a climbing bend
+    /// ([`Stretch::lines_up_for_climb`]), when it has any, instead of at its stretches in
+    /// turn: the manoeuvre that is met once or twice a network gets a larger share of the
+    /// samples. 0 keeps every stretch at its own share.
+    pub climb_share: f32,
 }
 
 impl Default for StretchConfig {
@@ -97,6 +103,7 @@ impl Default for StretchConfig {
             in_line_weight: 0.0,
             host_skips_climb_turns: 0.0,
             climb_alignment_progress: 1.0,
+            climb_share: 0.0,
         }
     }
 }
@@ -120,6 +127,10 @@ impl StretchConfig {
             (
                 (0.0..=1.0).contains(&self.climb_alignment_progress),
                 "`env.stretch.climb_alignment_progress` must be in [0, 1]",
+            ),
+            (
+                (0.0..=1.0).contains(&self.climb_share),
+                "`env.stretch.climb_share` must be in [0, 1]",
             ),
             (self.bonus.is_finite(), "`env.stretch.bonus` must be finite"),
             (

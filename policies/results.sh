@@ -67,7 +67,7 @@ $BIN train plot --column mean_distance_m --title "dynamic-5-junction: distance f
 # HRL VISUAL's skills, each on its own stretches: the share of stretches reaching its goal
 # (each update's share over its last 20 stretches, averaged over 20 updates).
 $BIN train plot --column success_rate --smooth 20 \
-    --title "HRL VISUAL skills: stretches ending at the skill's goal, seed 1" \
+    --title "HRL VISUAL skills: stretches ending at the skill's goal, bundled runs" \
     --group "Clamp Drive=$(run_of hrl-visual-clamp-drive)" \
     --group "Enter Turn=$(run_of hrl-visual-enter-turn)" \
     --group "Exit Turn=$(run_of hrl-visual-exit-turn)" \

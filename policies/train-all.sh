@@ -2,7 +2,7 @@
 # Trains every learned agent of the README's tables and the state-set study, in order, each
 # resumable: run it again after an interruption and every run continues from its checkpoint
 # (finished runs are skipped). Models and cards go to policies/models/ (a run whose bundled
-# card came from another config, such as Enter Turn's stage 1 under stage 2's card, exports
+# card came from another config, such as Enter Turn's stage 1 under stage 7's card, exports
 # beside its checkpoint instead), run directories (checkpoints, curve.csv) to runs/, logs to
 # runs/logs/.
 #
@@ -31,6 +31,12 @@ train hrl-visual-enter-turn 1
 # it at runs/hrl-visual-enter-turn/seed-1 to chain a fresh stage 1), on a host whose Enter Turn
 # skips the turns before climbs in half of its tasks.
 train experiments/hrl-visual-enter-turn-climb-roll 5 --run-dir runs/hrl-visual-enter-turn-climb-roll/seed-5
+# Enter Turn, stages 6 and 7 (stage 7 exports the bundled model since 2026-12-24): each from
+# the committed checkpoint of the stage before (its `start_from`; point it at the run
+# directory above to chain fresh stages), exploration held for 10 steps, and in stage 7 half
+# the episodes climb alignments.
+train experiments/hrl-visual-enter-turn-held-noise 9 --run-dir runs/hrl-visual-enter-turn-held-noise/seed-9
+train experiments/hrl-visual-enter-turn-climb-share 10 --run-dir runs/hrl-visual-enter-turn-climb-share/seed-10
 train hrl-visual-exit-turn 1
 train hrl-visual 1
 train srl-visual 1

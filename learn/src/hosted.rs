@@ -293,14 +293,10 @@ impl HostedSkillEnv {
         let (draw, at) = (rng.random::<f32>(), rng.random::<f32>());
         let to_climb = climb_share > 0.0 && rng.random::<f32>() < climb_share;
         let Some(start) = self.task.as_ref().and_then(|t| {
-            let climbs: Vec<&Start> = t.starts.iter().filter(|s| s.climb).collect();
-            let pool = if to_climb && !climbs.is_empty() {
-                climbs
-            } else {
-                t.starts.iter().collect()
-            };
-            let n = pool.len() as u64;
-            (n > 0).then(|| pool[(part % n) as usize])
+            let only_climbs = to_climb && t.starts.iter().any(|s| s.climb);
+            let pool = || t.starts.iter().filter(move |s| !only_climbs || s.climb);
+            let n = pool().count() as u64;
+            (n > 0).then(|| pool().nth((part % n) as usize)).flatten()
         }) else {
             return false;
         };

@@ -45,7 +45,8 @@ for run in runs/fig5-*/seed-*; do
     cp "$run/curve.csv" "$out/curves/$(basename "$(dirname "$run")")-$(basename "$run").csv"
 done
 
-seeds() { echo "runs/$1/seed-1,runs/$1/seed-2"; }
+# Plotted from the copies, so a clone without the runs (they are not committed) still plots.
+seeds() { echo "$out/curves/$1-seed-1.csv,$out/curves/$1-seed-2.csv"; }
 for set in static dynamic; do
     $BIN train plot --title "SRL on $set-3-junction: episode reward (mean ± std, 2 seeds)" \
         --group "kinematic=$(seeds fig5-kinematic-$set)" --group "visual=$(seeds fig5-visual-$set)" \

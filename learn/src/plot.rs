@@ -63,12 +63,22 @@ pub fn trailing_mean(run: &[(f64, f64)], window: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// A labelled group of run directories (one per seed).
+/// A labelled group of runs (one per seed).
 pub struct Group {
     /// Legend label.
     pub label: String,
-    /// Run directories, each holding a `curve.csv`.
+    /// Runs: each a run directory holding a `curve.csv`, or a curve file itself (such as the
+    /// copies under `docs/results/curves/`).
     pub runs: Vec<PathBuf>,
+}
+
+/// The curve file of `run`: `run` itself when it names a `.csv` file, else its `curve.csv`.
+fn curve_file(run: &Path) -> PathBuf {
+    if run.extension().is_some_and(|e| e == "csv") {
+        run.to_path_buf()
+    } else {
+        run.join(CURVE_FILE)
+    }
 }
 
 /// Draws `column` of every group (mean ± std over its runs, each run first smoothed by a
@@ -86,9 +96,7 @@ pub fn plot(
         let runs = g
             .runs
             .iter()
-            .map(|r| {
-                curve::read_column(&r.join(CURVE_FILE), column).map(|c| trailing_mean(&c, smooth))
-            })
+            .map(|r| curve::read_column(&curve_file(r), column).map(|c| trailing_mean(&c, smooth)))
             .collect::<Fallible<Vec<_>>>()?;
         series.push((g.label.clone(), mean_std(&runs)));
     }
@@ -175,5 +183,15 @@ mod tests {
         );
         assert_eq!(trailing_mean(&run, 0), run);
         assert_eq!(trailing_mean(&run, 1), run);
+    }
+
+    #[test]
+    fn a_run_is_a_directory_or_a_curve_file() {
+        assert_eq!(
+            curve_file(Path::new("runs/a/seed-1")),
+            Path::new("runs/a/seed-1").join(CURVE_FILE)
+        );
+        let copy = Path::new("docs/results/curves/a-seed-1.csv");
+        assert_eq!(curve_file(copy), copy);
     }
 }

@@ -666,6 +666,20 @@ mod tests {
     }
 
     #[test]
+    fn a_climb_share_outside_zero_to_one_is_refused_by_name() {
+        let share = |climb_share| StretchConfig {
+            climb_share,
+            ..StretchConfig::default()
+        };
+        assert!(share(0.0).check().is_ok());
+        assert!(share(1.0).check().is_ok());
+        for bad in [-0.1, 1.5, f32::NAN] {
+            let why = share(bad).check().unwrap_err();
+            assert!(why.contains("climb_share"), "{bad}: {why}");
+        }
+    }
+
+    #[test]
     fn shaping_is_a_potential_difference() {
         let c = StretchConfig {
             roll_weight: 1.0,

@@ -67,7 +67,8 @@ pub struct RunArgs {
 /// Arguments of `pirate train plot`.
 #[derive(clap::Args, Debug)]
 pub struct PlotArgs {
-    /// A group: `LABEL=DIR[,DIR…]`, one run directory per seed; repeat for more curves.
+    /// A group: `LABEL=RUN[,RUN…]`, one run per seed (a run directory or a `curve.csv` copy);
+    /// repeat for more curves.
     #[arg(long = "group", required = true)]
     pub groups: Vec<String>,
     /// The `curve.csv` column to plot.
@@ -268,7 +269,7 @@ fn plot_run(args: PlotArgs) -> anyhow::Result<()> {
         .map(|g| {
             let (label, dirs) = g
                 .split_once('=')
-                .ok_or_else(|| anyhow::anyhow!("--group `{g}` is not LABEL=DIR[,DIR…]"))?;
+                .ok_or_else(|| anyhow::anyhow!("--group `{g}` is not LABEL=RUN[,RUN…]"))?;
             Ok(Group {
                 label: label.to_string(),
                 runs: dirs.split(',').map(PathBuf::from).collect(),

@@ -267,12 +267,12 @@ fn plot_run(args: PlotArgs) -> anyhow::Result<()> {
         .groups
         .iter()
         .map(|g| {
-            let (label, dirs) = g
+            let (label, runs) = g
                 .split_once('=')
                 .ok_or_else(|| anyhow::anyhow!("--group `{g}` is not LABEL=RUN[,RUN…]"))?;
             Ok(Group {
                 label: label.to_string(),
-                runs: dirs.split(',').map(PathBuf::from).collect(),
+                runs: runs.split(',').map(PathBuf::from).collect(),
             })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
